@@ -1,0 +1,67 @@
+"""The ``creepgroan`` command: thin subcommands over the Python API.
+
+Each subcommand module defines ``add_parser(subparsers)`` returning its parser
+with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
+:class:`~creepgroan.errors.CreepgroanError` becomes one line
+``error: <where>: <what>`` on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import warnings
+
+from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
+
+#: Subcommand name -> module (under creepgroan.cli) that defines it.
+COMMANDS: dict[str, str] = {
+    "presets": "creepgroan.cli.presets",
+    "simulate": "creepgroan.cli.simulate",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors in the project's one-line form."""
+
+    def error(self, message: str) -> None:  # pragma: no cover - exercised via CLI tests
+        raise CreepgroanError(self.prog, message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from creepgroan import __version__
+
+    parser = _Parser(
+        prog="creepgroan",
+        description="Predict, diagnose and suppress creep groan of disk brakes.",
+    )
+    parser.add_argument("--version", action="version", version=f"creepgroan {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for module in COMMANDS.values():
+        importlib.import_module(module).add_parser(sub)
+    return parser
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    prefix = "warning" if issubclass(category, SuspiciousParameterWarning) else category.__name__
+    print(f"{prefix}: {message}", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.showwarning = _show_warning
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return int(args.run(args) or 0)
+    except CreepgroanError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""The interface every friction law implements.
+
+A friction law maps the relative sliding velocity ``v`` [m/s] of pad on disk,
+the normal force ``N`` [N] and the law's internal states ``z`` to the friction
+force ``F_R`` [N] that drags the pad along with the disk surface (sign of
+``v``) and brakes the disk (``+F_R*r`` in the shaft equation, thesis Eq. 3.2).
+
+Rules for implementers
+----------------------
+* A law is a frozen dataclass; ``__post_init__`` validates every field once
+  (finite, in range) and raises :class:`~creepgroan.errors.ParameterError`
+  with ``where = "friction.<key>"``; suspicious but legal combinations warn
+  with :class:`~creepgroan.errors.SuspiciousParameterWarning`.
+* ``name`` is the key used in model files (``[model] friction = ...``);
+  ``kernel_id`` selects the compiled evaluation in
+  :mod:`creepgroan.solvers._system`, ``kernel_params()`` packs the fields in
+  the layout that kernel expects.
+* ``n_states`` internal states live in the state vector of the model, never on
+  ``self`` (the bristle deflection of LuGre, the tip of Prandtl-Tomlinson).
+* ``set_valued`` laws (Coulomb, Stribeck) have an undetermined force while
+  sticking and are integrated by the switch method; all others are smooth.
+* ``steady_friction(v, N)`` is the force at steady sliding with velocity ``v``
+  (the friction curve of thesis Fig. 3.12); ``steady_states`` the internal
+  states there; ``stick_states(F, N)`` the internal states holding force ``F``
+  at rest.
+"""
+
+from __future__ import annotations
+
+import warnings
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from creepgroan.errors import SuspiciousParameterWarning
+
+
+def stribeck_curve(v, mu_static: float, mu_dynamic: float, velocity: float, exponent: float):
+    """Friction coefficient of the Stribeck curve (thesis Eq. 3.23).
+
+    ``mu(v) = mu_d + (mu_s - mu_d) * exp(-|v/v_s|**alpha)``.
+
+    Parameters
+    ----------
+    v : array_like
+        Relative sliding velocity [m/s].
+    mu_static, mu_dynamic : float
+        Static and kinetic friction coefficient [-].
+    velocity : float
+        Stribeck velocity ``v_s`` [m/s].
+    exponent : float
+        Stribeck exponent ``alpha`` [-] (1 dry, 2 lubricated contact).
+    """
+    v = np.asarray(v, dtype=float)
+    return mu_dynamic + (mu_static - mu_dynamic) * np.exp(-np.abs(v / velocity) ** exponent)
+
+
+def warn_if_swapped(mu_static: float, mu_dynamic: float) -> None:
+    """Warn that ``mu_s < mu_d`` is legal physics but most likely a swap (guide errata 1)."""
+    if mu_static < mu_dynamic:
+        warnings.warn(
+            f"friction: mu_static = {mu_static} < mu_dynamic = {mu_dynamic}: no velocity "
+            "weakening, so no stick-slip; the two values are most likely swapped "
+            "(the thesis' Tables 3.1/3.2 print them swapped)",
+            SuspiciousParameterWarning,
+            stacklevel=3,
+        )
+
+
+class FrictionLaw(ABC):
+    """Base class of the friction laws (see the module docstring for the rules)."""
+
+    name: ClassVar[str]
+    kernel_id: ClassVar[int]
+    set_valued: ClassVar[bool] = False
+
+    @property
+    def n_states(self) -> int:
+        """Number of internal states the law adds to the model's state vector."""
+        return 0
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return ()
+
+    @abstractmethod
+    def kernel_params(self) -> np.ndarray:
+        """The law's parameters as a float64 array in the compiled kernel's layout."""
+
+    @abstractmethod
+    def steady_friction(self, v, normal_force):
+        """Friction force [N] at steady sliding with velocity ``v`` [m/s]."""
+
+    def steady_states(self, v: float, normal_force: float) -> np.ndarray:
+        """Internal states at steady sliding with velocity ``v``."""
+        return np.zeros(self.n_states)
+
+    def stick_states(self, friction_force: float, normal_force: float) -> np.ndarray:
+        """Internal states that hold ``friction_force`` [N] at zero sliding velocity."""
+        return np.zeros(self.n_states)
+
+    def break_away_force(self, normal_force: float) -> float:
+        """Largest friction force [N] the contact holds at rest (static friction)."""
+        return float(self.steady_friction(0.0, normal_force))
+
+    def to_dict(self) -> dict[str, float]:
+        """The law's fields as model-file keys (``[friction]`` table)."""
+        return {k: float(getattr(self, k)) for k in self.__dataclass_fields__}  # type: ignore[attr-defined]
