@@ -53,7 +53,7 @@ def stribeck_curve(v, mu_static: float, mu_dynamic: float, velocity: float, expo
         Stribeck exponent ``alpha`` [-] (1 dry, 2 lubricated contact).
     """
     v = np.asarray(v, dtype=float)
-    return mu_dynamic + (mu_static - mu_dynamic) * np.exp(-np.abs(v / velocity) ** exponent)
+    return mu_dynamic + (mu_static - mu_dynamic) * np.exp(-(np.abs(v / velocity) ** exponent))
 
 
 def warn_if_swapped(mu_static: float, mu_dynamic: float) -> None:

@@ -13,7 +13,7 @@ from creepgroan.friction._base import FrictionLaw, stribeck_curve, warn_if_swapp
 
 @dataclass(frozen=True)
 class Stribeck(FrictionLaw):
-    """Static law ``F_R = N g(v) sgn(v)`` with ``g`` the Stribeck curve (Eq. 3.23), set-valued stick.
+    """Static law ``F_R = N g(v) sgn(v)``, ``g`` the Stribeck curve (Eq. 3.23), set-valued stick.
 
     Parameters
     ----------

@@ -21,8 +21,6 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient, positive
-
-
 from creepgroan.friction._base import FrictionLaw
 
 

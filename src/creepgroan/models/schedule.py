@@ -58,6 +58,17 @@ class Schedule:
         """Value at time(s) ``t``."""
         return np.interp(t, self.times, self.values)
 
+    def rate(self, t):
+        """Slope at time(s) ``t`` (right-sided at knots; 0 outside the knots)."""
+        t = np.asarray(t, dtype=float)
+        if len(self.times) == 1:
+            return np.zeros_like(t)
+        ts, vs = self.arrays()
+        slopes = np.diff(vs) / np.diff(ts)
+        k = np.searchsorted(ts, t, side="right") - 1
+        inside = (k >= 0) & (k < slopes.size)
+        return np.where(inside, slopes[np.clip(k, 0, slopes.size - 1)], 0.0)
+
     def scaled(self, factor: float) -> Schedule:
         return Schedule(self.times, tuple(v * factor for v in self.values))
 

@@ -202,7 +202,7 @@ class Chain(Structure):
             radius=s.radius,
             inertia=s.inertia,
             pad_row=pad,
-            position_names=("torsion_angle",) + tuple(f"x{i}" for i in range(n)),
+            position_names=("torsion_angle", *tuple(f"x{i}" for i in range(n))),
         )
 
 
@@ -266,10 +266,8 @@ class Modal(Structure):
             radius=s.radius,
             inertia=s.inertia,
             pad_row=pad,
-            position_names=("torsion_angle",) + tuple(f"mode{i + 1}" for i in range(n)),
+            position_names=("torsion_angle", *tuple(f"mode{i + 1}" for i in range(n))),
         )
 
 
-STRUCTURES: dict[str, type[Structure]] = {
-    cls.kind: cls for cls in (OneDof, TwoDof, Chain, Modal)
-}
+STRUCTURES: dict[str, type[Structure]] = {cls.kind: cls for cls in (OneDof, TwoDof, Chain, Modal)}

@@ -1,0 +1,118 @@
+"""``creepgroan simulate``: one time simulation, NetCDF out, pictures, a summary line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from creepgroan.cli._common import level, number
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a brake model in time",
+        description=(
+            "Simulate MODEL (a preset name or a TOML model file) and print one summary "
+            "line: stick-slip yes/no, dominant frequency, peak-to-peak torsion, stick fraction."
+        ),
+    )
+    p.add_argument("model", metavar="MODEL", help="preset name (see `creepgroan presets`) or .toml")
+    p.add_argument("--speed", metavar="W", help="motor speed [rad/s], or a ramp A:B")
+    load = p.add_mutually_exclusive_group()
+    load.add_argument("--pressure", metavar="P", help="brake pressure [bar], or a ramp A:B")
+    load.add_argument("--normal-force", metavar="N", help="normal force [N], or a ramp A:B")
+    p.add_argument("--duration", metavar="T", default="1.0", help="simulated time [s] (1)")
+    p.add_argument(
+        "--initial",
+        default="stick",
+        help="initial state: stick (just below break-away), equilibrium or rest (stick)",
+    )
+    p.add_argument(
+        "--sample-rate", metavar="HZ", default="20000", help="output sample rate [Hz] (20000)"
+    )
+    p.add_argument("--rtol", default="1e-8", help="relative tolerance of the integrator (1e-8)")
+    p.add_argument(
+        "--set",
+        metavar="SECTION.KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a model-file value (repeatable), e.g. --set shaft.damping=2.5",
+    )
+    p.add_argument("--out", metavar="FILE.nc", help="write the time histories as NetCDF")
+    p.add_argument("--plots", metavar="DIR", help="write PNG pictures into DIR")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from creepgroan.errors import ParameterError
+    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.io.presets import resolve_model
+    from creepgroan.simulation import INITIAL_STATES, simulate
+
+    duration = number("--duration", args.duration, positive=True)
+    sample_rate = number("--sample-rate", args.sample_rate, positive=True)
+    rtol = number("--rtol", args.rtol, positive=True)
+    if args.initial not in INITIAL_STATES:
+        raise ParameterError(
+            "--initial", f"unknown {args.initial!r}; allowed: {', '.join(INITIAL_STATES)}"
+        )
+    if duration * sample_rate > 2e8:
+        raise ParameterError("--duration", "more than 2e8 samples; lower --sample-rate")
+    if args.out:
+        check_writable(args.out, "--out")
+    if args.plots:
+        plots = Path(args.plots)
+        if plots.exists() and not plots.is_dir():
+            raise ParameterError("--plots", f"{args.plots!r} exists and is not a directory")
+    model = resolve_model(args.model, args.set)
+    speed = level("--speed", args.speed, duration)
+    pressure = level("--pressure", args.pressure, duration)
+    normal_force = level("--normal-force", args.normal_force, duration)
+    progress = _progress_bar(duration) if duration >= 5 else None
+    try:
+        ds = simulate(
+            model,
+            duration,
+            speed=speed,
+            pressure=pressure,
+            normal_force=normal_force,
+            initial=args.initial,
+            sample_rate=sample_rate,
+            rtol=rtol,
+            progress=progress,
+        )
+    finally:
+        if progress is not None:
+            progress.close()
+    if args.out:
+        write_netcdf(ds, args.out)
+    if args.plots:
+        from creepgroan.plot.simulation import save_simulation_plots
+
+        Path(args.plots).mkdir(parents=True, exist_ok=True)
+        save_simulation_plots(ds, args.plots)
+    from creepgroan.signals.stickslip import summarize
+
+    print(summarize(ds).line())
+    return 0
+
+
+class _progress_bar:
+    """A tqdm bar on stderr fed with the fraction done."""
+
+    def __init__(self, duration: float) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=1000, desc="simulate", unit="‰", file=sys.stderr, leave=False)
+        self._done = 0
+
+    def __call__(self, fraction: float) -> None:
+        n = int(fraction * 1000)
+        self._bar.update(n - self._done)
+        self._done = n
+
+    def close(self) -> None:
+        self._bar.close()

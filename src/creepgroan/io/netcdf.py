@@ -1,0 +1,80 @@
+"""Results as NetCDF, written atomically (temporary file, then rename)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from creepgroan.errors import ParameterError
+
+ENGINE = "h5netcdf"
+
+
+def check_writable(path: str | Path, where: str = "out") -> Path:
+    """Fail early (before any work) if ``path`` cannot be written."""
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(where, f"directory {str(parent)!r} does not exist")
+    if path.is_dir():
+        raise ParameterError(where, f"{str(path)!r} is a directory; give a file name ending in .nc")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(where, f"directory {str(parent)!r} is not writable")
+    return path
+
+
+def _encodable(ds: xr.Dataset) -> xr.Dataset:
+    out = ds.copy()
+    for name, var in ds.variables.items():
+        if var.dtype == bool:
+            attrs = dict(var.attrs)
+            attrs.update(
+                {"flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "false true"}
+            )
+            attrs["creepgroan_dtype"] = "bool"
+            out[name] = (var.dims, var.values.astype(np.int8), attrs)
+    for key, value in list(out.attrs.items()):
+        if isinstance(value, bool):
+            out.attrs[key] = int(value)
+        elif value is None:
+            del out.attrs[key]
+    return out
+
+
+def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write ``ds`` to ``path`` atomically: a reader never sees a half-written file."""
+    path = check_writable(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent or ".")
+    os.close(fd)
+    try:
+        _encodable(ds).to_netcdf(tmp, engine=ENGINE)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_netcdf(path: str | Path) -> xr.Dataset:
+    """Read a result written by :func:`write_netcdf` (flags back to bool)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(str(path), "no such file")
+    try:
+        ds = xr.load_dataset(path, engine=ENGINE)
+    except (OSError, ValueError) as exc:
+        raise ParameterError(str(path), f"not a readable NetCDF file ({exc})") from None
+    for name, var in list(ds.variables.items()):
+        if var.attrs.get("creepgroan_dtype") == "bool":
+            attrs = {
+                k: v
+                for k, v in var.attrs.items()
+                if k not in ("flag_values", "flag_meanings", "creepgroan_dtype")
+            }
+            ds[name] = (var.dims, var.values.astype(bool), attrs)
+    return ds

@@ -1,0 +1,295 @@
+"""Simulate a brake model in time: the Python API behind ``creepgroan simulate``.
+
+Smooth friction laws (bristle, Dahl, Prandtl-Tomlinson, none) go through the
+compiled Radau IIA integrator; set-valued laws (Coulomb, Stribeck) through the
+event-driven switch method with closed-form phases.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from creepgroan.errors import ParameterError
+from creepgroan.models import BrakeModel, Schedule
+from creepgroan.solvers.smooth import CompiledSystem, integrate, raise_failure
+
+#: The initial states ``simulate`` knows (``--initial``).
+INITIAL_STATES = ("stick", "equilibrium", "rest")
+
+#: Fraction of the break-away force held by the ``stick`` initial state.
+STICK_LOAD_FRACTION = 0.999
+
+_VARIABLES = {
+    "torsion_angle": ("rad", "shaft torsion angle dtheta = Omega0 t - theta"),
+    "torsion_rate": ("rad/s", "shaft torsion rate"),
+    "pad_displacement": ("m", "pad displacement entering the contact"),
+    "pad_velocity": ("m/s", "pad velocity entering the contact"),
+    "pad_acceleration": ("m/s^2", "pad acceleration"),
+    "friction_force": ("N", "friction force F_R"),
+    "relative_velocity": ("m/s", "sliding velocity v = (Omega0 - dtheta_dot) r - xdot"),
+    "bristle_deflection": ("m", "mean bristle deflection z"),
+    "tip_elongation": ("m", "Prandtl-Tomlinson spring elongation"),
+    "slip_distance": ("m", "Prandtl-Tomlinson slip distance"),
+    "speed": ("rad/s", "motor speed Omega0"),
+    "normal_force": ("N", "normal force N"),
+    "pressure": ("bar", "brake pressure"),
+}
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """A state vector and, for set-valued laws, whether the contact starts stuck."""
+
+    state: np.ndarray
+    stick: bool
+
+
+def initial_state(system: CompiledSystem, kind: str, t0: float = 0.0) -> InitialState:
+    """The initial state ``kind`` (one of :data:`INITIAL_STATES`) at time ``t0``.
+
+    * ``stick``: the thesis' start just below break-away (Eq. 4.3 and its
+      analogue for every structure): the contact holds
+      ``STICK_LOAD_FRACTION`` of the break-away force ``F_s``, the disk turns
+      with the motor (``dtheta_dot = Omega0``), the structure is in static
+      equilibrium under that force (``k dtheta + d Omega0 = F r``, pads
+      deflected by ``K^-1 B F``), the bristles carry it (``z = F/sigma0``).
+    * ``equilibrium``: steady sliding at ``v = r Omega0`` (Eq. 3.44, 5.25).
+    * ``rest``: no torsion, pads undeflected, the disk held (``theta_dot = 0``,
+      so ``dtheta_dot = Omega0``) while the motor turns.
+    """
+    if kind not in INITIAL_STATES:
+        raise ParameterError(
+            "initial", f"unknown initial state {kind!r}; allowed: {', '.join(INITIAL_STATES)}"
+        )
+    mech, law = system.mechanics, system.law
+    speed = float(system.speed(t0))
+    force = float(system.normal_force(t0))
+    m = mech.n_positions
+    if kind == "stick":
+        f0 = STICK_LOAD_FRACTION * law.break_away_force(force)
+        q = mech.static_positions(f0, speed)
+        qd = np.zeros(m)
+        qd[0] = speed
+        z = law.stick_states(f0, force)
+        return InitialState(np.concatenate([q, qd, z]), stick=True)
+    if kind == "equilibrium":
+        v0 = mech.radius * speed
+        f_eq = float(law.steady_friction(v0, force))
+        q = mech.static_positions(f_eq, 0.0)
+        z = law.steady_states(v0, force)
+        return InitialState(np.concatenate([q, np.zeros(m), z]), stick=v0 == 0.0)
+    qd = np.zeros(m)
+    qd[0] = speed
+    return InitialState(np.concatenate([np.zeros(m), qd, np.zeros(law.n_states)]), stick=True)
+
+
+def compile_model(model: BrakeModel) -> CompiledSystem:
+    """The compiled system of ``model`` at its operating point."""
+    return CompiledSystem.from_parts(
+        model.structure.mechanics(),
+        model.friction,
+        model.operating.speed,
+        model.normal_force_schedule(),
+    )
+
+
+def simulate(
+    model: BrakeModel,
+    duration: float = 1.0,
+    *,
+    speed: float | Schedule | None = None,
+    pressure: float | Schedule | None = None,
+    normal_force: float | Schedule | None = None,
+    initial: str = "stick",
+    sample_rate: float = 20_000.0,
+    rtol: float = 1e-8,
+    atol=None,
+    stick_tolerance: float = 0.01,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Simulate ``model`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    model : BrakeModel
+    duration : float
+        Simulated time [s], > 0.
+    speed : float or Schedule, optional
+        Motor speed [rad/s]; default the model's.
+    pressure : float or Schedule, optional
+        Brake pressure [bar] (needs the model's pressure area).
+    normal_force : float or Schedule, optional
+        Normal force [N].
+    initial : {"stick", "equilibrium", "rest"}
+        Initial state (see :func:`initial_state`).
+    sample_rate : float
+        Output sample rate [Hz] (default 20 kHz, like the rig's DAQ).
+    rtol : float
+        Relative tolerance of the stiff integrator.
+    atol : float or array_like, optional
+        Absolute tolerance per state (default ``rtol`` times typical magnitudes).
+    stick_tolerance : float
+        Smooth laws: a sample sticks while ``|v| < stick_tolerance r |Omega0|``.
+    progress : callable, optional
+        Called with the fraction done (0..1) as the integration advances.
+
+    Returns
+    -------
+    xarray.Dataset
+        See ``docs/dataset-schema.md``.
+    """
+    if not np.isfinite(duration) or duration <= 0:
+        raise ParameterError("duration", f"must be a finite time > 0 s, got {duration}")
+    if not np.isfinite(sample_rate) or sample_rate <= 0:
+        raise ParameterError("sample-rate", f"must be > 0 Hz, got {sample_rate}")
+    if not 0 < stick_tolerance < 1:
+        raise ParameterError("stick-tolerance", f"must lie in (0, 1), got {stick_tolerance}")
+    if speed is not None or pressure is not None or normal_force is not None:
+        model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+    system = compile_model(model)
+    init = initial_state(system, initial)
+    n_samples = int(np.floor(duration * sample_rate + 1e-9)) + 1
+    times = np.arange(n_samples) / sample_rate
+    if model.friction.set_valued:
+        states, stick, friction = _run_switch(system, init, times, duration, rtol, progress)
+        solver = "switch-closed-form"
+    else:
+        states = _run_smooth(system, init.state, times, duration, rtol, atol, progress)
+        stick = friction = None
+        solver = "radau-iia-5"
+    ds = _dataset(model, system, times, states, stick, friction, stick_tolerance)
+    ds.attrs.update(
+        {
+            "initial": initial,
+            "solver": solver,
+            "rtol": float(rtol),
+            "sample_rate": float(sample_rate),
+        }
+    )
+    return ds
+
+
+def _run_smooth(system, y0, times, duration, rtol, atol, progress):
+    n_chunks = 1 if progress is None else max(1, min(50, int(np.ceil(duration / 0.1))))
+    edges = np.linspace(0.0, duration, n_chunks + 1)
+    states = np.empty((times.size, system.n_states))
+    y = y0
+    first = 0.0
+    k = 0
+    for a, b in itertools.pairwise(edges):
+        stop = np.searchsorted(times, b, side="right") if b < duration else times.size
+        seg = integrate(system, y, a, b, times[k:stop], rtol=rtol, atol=atol, first_step=first)
+        if seg.status != 0:
+            raise_failure(seg, system)
+        states[k : k + seg.n_samples] = seg.samples[: seg.n_samples]
+        k += seg.n_samples
+        y = seg.y_end
+        first = seg.stats["last_step"]
+        if progress is not None:
+            progress(b / duration)
+    return states
+
+
+def _run_switch(system, init, times, duration, rtol, progress):
+    from creepgroan.solvers.switch import solve_switch
+
+    res = solve_switch(
+        system.mechanics,
+        system.law,
+        system.speed,
+        system.normal_force,
+        init.state,
+        init.stick,
+        0.0,
+        duration,
+        times,
+        rtol=rtol,
+    )
+    if progress is not None:
+        progress(1.0)
+    return res.states, np.asarray(res.stick, dtype=bool), np.asarray(res.friction_force)
+
+
+def _dataset(model, system, times, states, stick, friction, stick_tolerance):
+    from creepgroan import __version__
+    from creepgroan.solvers import _system
+
+    mech, law = system.mechanics, system.law
+    n = times.size
+    fr = np.empty(n)
+    vel = np.empty(n)
+    spd = np.empty(n)
+    nf = np.empty(n)
+    dy = np.empty((n, system.n_states))
+    kernel_system = system.packed
+    _system.outputs(times, np.ascontiguousarray(states), kernel_system, fr, vel, spd, nf, dy)
+    m = mech.n_positions
+    data = {
+        "torsion_angle": states[:, 0],
+        "torsion_rate": states[:, m],
+    }
+    if mech.pad_row is not None:
+        data["pad_displacement"] = states[:, :m] @ mech.pad_row
+        data["pad_velocity"] = states[:, m : 2 * m] @ mech.pad_row
+        data["pad_acceleration"] = dy[:, m : 2 * m] @ mech.pad_row
+    if stick is None:
+        stick = np.abs(vel) < stick_tolerance * mech.radius * np.abs(spd)
+    else:
+        # Switch method: while sticking the friction force is the constraint force,
+        # which the kernel's kinetic-branch evaluation does not know.
+        fr = friction
+        speed_rate = system.speed.rate(times)
+        xdot = states @ mech.state_matrix.T + np.outer(fr, mech.force_input)
+        xdot += np.outer(speed_rate, mech.acceleration_input)
+        if mech.pad_row is not None:
+            data["pad_acceleration"] = xdot[:, m : 2 * m] @ mech.pad_row
+    data["friction_force"] = fr
+    data["relative_velocity"] = vel
+    for i, name in enumerate(law.state_names):
+        data[name] = states[:, 2 * m + i]
+    data["stick"] = stick.astype(bool)
+    data["speed"] = spd
+    data["normal_force"] = nf
+    if model.operating.pressure is not None:
+        data["pressure"] = model.operating.pressure(times)
+    ds = xr.Dataset(
+        {
+            k: ("time", v, {"units": _VARIABLES[k][0], "long_name": _VARIABLES[k][1]})
+            for k, v in data.items()
+            if k != "stick"
+        },
+        coords={"time": ("time", times, {"units": "s", "long_name": "time"})},
+    )
+    ds["stick"] = ("time", data["stick"], {"long_name": "contact sticks"})
+    ds.attrs.update(model_attributes(model))
+    ds.attrs["creepgroan_version"] = __version__
+    return ds
+
+
+def model_attributes(model: BrakeModel) -> dict:
+    """Flat ``section.key`` attributes of a model (scalar parameters), plus its TOML."""
+    from creepgroan.io.model_file import dump_model
+
+    attrs = {
+        "model_name": model.name,
+        "structure": model.structure.kind,
+        "friction_law": model.friction.name,
+        "model_toml": dump_model(model),
+    }
+    shaft = model.structure.shaft
+    for key in ("inertia", "stiffness", "damping", "radius"):
+        attrs[f"shaft.{key}"] = float(getattr(shaft, key))
+    pad = getattr(model.structure, "pad", None)
+    if pad is not None:
+        for key in ("mass", "stiffness", "damping"):
+            attrs[f"pad.{key}"] = float(getattr(pad, key))
+    for key, value in model.friction.to_dict().items():
+        attrs[f"friction.{key}"] = value
+    if model.pressure_area is not None:
+        attrs["brake.pressure_area"] = float(model.pressure_area)
+    return attrs

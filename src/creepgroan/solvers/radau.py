@@ -1,0 +1,586 @@
+"""Compiled Radau IIA (order 5) with error control, dense output and event location.
+
+A port of the algorithm of Hairer & Wanner (Solving ODEs II, IV.8) in the form
+of ``scipy.integrate.Radau``: simplified Newton iterations on the collocation
+system, transformed into one real and one complex linear system; the
+third-order embedded error estimate filtered through ``(MU_REAL/h I - J)^-1``;
+Gustafsson's step-size predictor; the collocation polynomial as dense output.
+It is written for the brake models of :mod:`creepgroan.solvers._system`
+(analytic Jacobian), and adds what their simulations need: breakpoints where
+an input schedule has a kink, sampling on a fixed output grid from the dense
+output, and stopping where the sliding velocity crosses zero.
+
+Status codes: 0 finished, 1 step size fell below the resolvable minimum,
+2 non-finite state, 3 step budget exhausted, 4 singular iteration matrix.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from creepgroan.solvers._system import jacobian, rhs, sliding_velocity
+
+S6 = 6.0**0.5
+C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
+E = np.array([-13.0 - 7.0 * S6, -13.0 + 7.0 * S6, -1.0]) / 3.0
+MU_REAL = 3.0 + 3.0 ** (2.0 / 3.0) - 3.0 ** (1.0 / 3.0)
+MU_COMPLEX = (3.0 + 0.5 * (3.0 ** (1.0 / 3.0) - 3.0 ** (2.0 / 3.0))) - 0.5j * (
+    3.0 ** (5.0 / 6.0) + 3.0 ** (7.0 / 6.0)
+)
+T = np.array(
+    [
+        [0.09443876248897524, -0.14125529502095421, 0.03002919410514742],
+        [0.25021312296533332, 0.20412935229379994, -0.38294211275726192],
+        [1.0, 1.0, 0.0],
+    ]
+)
+TI = np.array(
+    [
+        [4.17871859155190428, 0.32768282076106237, 0.52337644549944951],
+        [-4.17871859155190428, -0.32768282076106237, 0.47662355450055044],
+        [0.50287263494578682, -2.57192694985560522, 0.59603920482822492],
+    ]
+)
+P = np.array(
+    [
+        [13.0 / 3.0 + 7.0 * S6 / 3.0, -23.0 / 3.0 - 22.0 * S6 / 3.0, 10.0 / 3.0 + 5.0 * S6],
+        [13.0 / 3.0 - 7.0 * S6 / 3.0, -23.0 / 3.0 + 22.0 * S6 / 3.0, 10.0 / 3.0 - 5.0 * S6],
+        [1.0 / 3.0, -8.0 / 3.0, 10.0 / 3.0],
+    ]
+)
+NEWTON_MAXITER = 6
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+EPS = np.finfo(float).eps
+
+STATUS_MESSAGES = {
+    0: "finished",
+    1: "step size fell below the resolvable minimum (step-size underflow)",
+    2: "the state became non-finite",
+    3: "the step budget was exhausted",
+    4: "the iteration matrix became singular",
+}
+
+
+@njit(cache=True)
+def lu_factor(a, piv):
+    """In-place LU factorisation with partial pivoting; returns False if singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        best = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > best:
+                best = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if best == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            lik = a[i, k]
+            if lik != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= lik * a[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(lu, piv, b):
+    """Solve ``A x = b`` in place of ``b`` from :func:`lu_factor`'s output."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        acc = b[i]
+        for j in range(i):
+            acc -= lu[i, j] * b[j]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= lu[i, j] * b[j]
+        b[i] = acc / lu[i, i]
+
+
+@njit(cache=True)
+def _rms(x, scale):
+    acc = 0.0
+    for i in range(x.shape[0]):
+        q = x[i] / scale[i]
+        acc += q * q
+    return acc
+
+
+@njit(cache=True)
+def dense_eval(tau, t_old, h, y_old, q, out):
+    """Collocation polynomial of the last step at time ``tau`` (may extrapolate)."""
+    x = (tau - t_old) / h
+    x2 = x * x
+    x3 = x2 * x
+    for i in range(y_old.shape[0]):
+        out[i] = y_old[i] + q[i, 0] * x + q[i, 1] * x2 + q[i, 2] * x3
+
+
+@njit(cache=True)
+def _predict_factor(h_abs, h_abs_old, err, err_old):
+    if err == 0.0:
+        return MAX_FACTOR
+    if err_old < 0.0 or h_abs_old < 0.0:
+        multiplier = 1.0
+    else:
+        multiplier = h_abs / h_abs_old * (err_old / err) ** 0.25
+    return min(1.0, multiplier) * err**-0.25
+
+
+@njit(cache=True)
+def _newton(
+    sys, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat
+):
+    """Simplified Newton iterations on the collocation system (z in/out).
+
+    Returns (converged, iterations, rate, function evaluations).
+    """
+    n = y.shape[0]
+    m_real = MU_REAL / h
+    m_cplx = MU_COMPLEX / h
+    for i in range(3):
+        for j in range(n):
+            w[i, j] = TI[i, 0] * z[0, j] + TI[i, 1] * z[1, j] + TI[i, 2] * z[2, j]
+    dw_norm_old = -1.0
+    rate = -1.0
+    converged = False
+    nfev = 0
+    k = 0
+    for k in range(NEWTON_MAXITER):
+        finite = True
+        for i in range(3):
+            for j in range(n):
+                ytmp[j] = y[j] + z[i, j]
+            rhs(t + h * C[i], ytmp, sys, fz[i], work, wmat)
+            nfev += 1
+            for j in range(n):
+                if not math.isfinite(fz[i, j]):
+                    finite = False
+        if not finite:
+            break
+        for j in range(n):
+            fr = TI[0, 0] * fz[0, j] + TI[0, 1] * fz[1, j] + TI[0, 2] * fz[2, j]
+            br[j] = fr - m_real * w[0, j]
+            re = TI[1, 0] * fz[0, j] + TI[1, 1] * fz[1, j] + TI[1, 2] * fz[2, j]
+            im = TI[2, 0] * fz[0, j] + TI[2, 1] * fz[1, j] + TI[2, 2] * fz[2, j]
+            bc[j] = complex(re, im) - m_cplx * complex(w[1, j], w[2, j])
+        lu_solve(lu_r, piv_r, br)
+        lu_solve(lu_c, piv_c, bc)
+        acc = 0.0
+        for j in range(n):
+            dw[0, j] = br[j]
+            dw[1, j] = bc[j].real
+            dw[2, j] = bc[j].imag
+            for i in range(3):
+                q = dw[i, j] / scale[j]
+                acc += q * q
+        dw_norm = math.sqrt(acc / (3 * n))
+        if dw_norm_old >= 0.0:
+            rate = dw_norm / dw_norm_old
+        if rate >= 0.0 and (
+            rate >= 1.0 or rate ** (NEWTON_MAXITER - k) / (1.0 - rate) * dw_norm > tol
+        ):
+            break
+        for i in range(3):
+            for j in range(n):
+                w[i, j] += dw[i, j]
+        for i in range(3):
+            for j in range(n):
+                z[i, j] = T[i, 0] * w[0, j] + T[i, 1] * w[1, j] + T[i, 2] * w[2, j]
+        if dw_norm == 0.0 or (rate >= 0.0 and rate / (1.0 - rate) * dw_norm < tol):
+            converged = True
+            break
+        dw_norm_old = dw_norm
+    return converged, k + 1, rate, nfev
+
+
+@njit(cache=True)
+def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
+    n = jac.shape[0]
+    mr = MU_REAL / h
+    mc = MU_COMPLEX / h
+    for i in range(n):
+        for j in range(n):
+            lu_r[i, j] = -jac[i, j]
+            lu_c[i, j] = -jac[i, j]
+        lu_r[i, i] += mr
+        lu_c[i, i] += mc
+    ok_r = lu_factor(lu_r, piv_r)
+    ok_c = lu_factor(lu_c, piv_c)
+    return ok_r and ok_c
+
+
+@njit(cache=True)
+def _initial_step(sys, t0, y0, f0, t_bound, rtol, atol, work, wmat):
+    n = y0.shape[0]
+    scale = np.empty(n)
+    for i in range(n):
+        scale[i] = atol[i] + abs(y0[i]) * rtol
+    d0 = math.sqrt(_rms(y0, scale) / n)
+    d1 = math.sqrt(_rms(f0, scale) / n)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, t_bound - t0)
+    y1 = np.empty(n)
+    for i in range(n):
+        y1[i] = y0[i] + h0 * f0[i]
+    f1 = np.empty(n)
+    rhs(t0 + h0, y1, sys, f1, work, wmat)
+    for i in range(n):
+        f1[i] -= f0[i]
+    d2 = math.sqrt(_rms(f1, scale) / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.25
+    return min(100.0 * h0, h1, t_bound - t0)
+
+
+@njit(cache=True)
+def integrate_kernel(
+    sys,
+    y0,
+    t0,
+    t1,
+    breaks,
+    sample_t,
+    k_sample,
+    rtol,
+    atol,
+    first_step,
+    max_steps,
+    fixed_step,
+    stop_zero_v,
+    samples_out,
+    y_out,
+    err_out,
+    stats,
+):
+    """Integrate from ``t0`` to ``t1`` (or to the first zero of the sliding velocity).
+
+    Parameters
+    ----------
+    sys : tuple
+        The compiled system (see :mod:`creepgroan.solvers._system`).
+    y0 : ndarray (n,)
+    t0, t1 : float
+    breaks : ndarray
+        Sorted times inside ``(t0, t1)`` where steps must end (input kinks).
+    sample_t : ndarray (ns,)
+        Output times, increasing; rows ``k_sample..`` of ``samples_out`` are
+        filled for those ``<= t_end``.
+    rtol : float
+    atol : ndarray (n,)
+    first_step : float
+        Initial step [s]; <= 0 to choose it automatically.
+    max_steps : int
+    fixed_step : float
+        > 0: take steps of exactly this size without error control (order tests).
+    stop_zero_v : bool
+        Stop where the sliding velocity crosses zero (located on the dense output).
+    samples_out : ndarray (ns, n)
+    y_out : ndarray (n,)
+        Final state.
+    err_out : ndarray (n,)
+        Error estimate of the last accepted step (unscaled).
+    stats : ndarray (8,)
+        ``[steps, rejected, nfev, njev, nlu, t_end, last_step, event]``.
+
+    Returns
+    -------
+    status : int
+    k_sample : int
+        Index of the first sample row not filled.
+    """
+    n = y0.shape[0]
+    ns = sample_t.shape[0]
+    work = np.empty(max(n, 4))
+    wmat = np.empty((max(n, 2), max(n, 2)))
+    y = y0.copy()
+    f = np.empty(n)
+    rhs(t0, y, sys, f, work, wmat)
+    nfev = 1
+    jac = np.empty((n, n))
+    jacobian(t0, y, sys, jac)
+    njev = 1
+    nlu = 0
+    nrej = 0
+    lu_r = np.empty((n, n))
+    lu_c = np.empty((n, n), dtype=np.complex128)
+    piv_r = np.empty(n, dtype=np.int64)
+    piv_c = np.empty(n, dtype=np.int64)
+    z = np.zeros((3, n))
+    w = np.zeros((3, n))
+    fz = np.empty((3, n))
+    dw = np.empty((3, n))
+    ytmp = np.empty(n)
+    y_new = np.empty(n)
+    f_new = np.empty(n)
+    err = np.empty(n)
+    scale = np.empty(n)
+    br = np.empty(n)
+    bc = np.empty(n, dtype=np.complex128)
+    q = np.zeros((n, 3))
+    y_old = y.copy()
+    have_dense = False
+    t_old = t0
+    h_dense = 1.0
+
+    rtol_newton = max(rtol, 1e-13)
+    newton_tol = max(10.0 * EPS / rtol_newton, min(0.03, rtol_newton**0.5))
+    if fixed_step > 0.0:
+        newton_tol = 1e-10
+
+    t = t0
+    while k_sample < ns and sample_t[k_sample] <= t0:
+        for i in range(n):
+            samples_out[k_sample, i] = y[i]
+        k_sample += 1
+
+    ib = 0
+    while ib < breaks.shape[0] and breaks[ib] <= t0:
+        ib += 1
+    t_bound = t1
+    if ib < breaks.shape[0] and breaks[ib] < t1:
+        t_bound = breaks[ib]
+
+    if fixed_step > 0.0:
+        h_abs = fixed_step
+    elif first_step > 0.0:
+        h_abs = first_step
+    else:
+        h_abs = _initial_step(sys, t0, y, f, t_bound, rtol, atol, work, wmat)
+    h_abs_old = -1.0
+    err_old = -1.0
+    lu_valid = False
+    current_jac = True
+    status = 0
+    steps = 0
+    event = 0.0
+    v_old = sliding_velocity(t, y, sys)
+    rate = -1.0
+    n_iter = 0
+    err_norm = 0.0
+    safety = 0.9
+
+    while t < t1:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs < min_step:
+            h_abs = min_step
+            h_abs_old = -1.0
+            err_old = -1.0
+        rejected = False
+        accepted = False
+        h = h_abs
+        t_new = t
+        while not accepted:
+            if h_abs < min_step:
+                status = 1
+                break
+            h = h_abs
+            t_new = t + h
+            if t_new >= t_bound or (fixed_step > 0.0 and t_new > t_bound - 1e-12 * h):
+                t_new = t_bound
+            h = t_new - t
+            h_abs = h
+            if have_dense:
+                for i in range(3):
+                    dense_eval(t + h * C[i], t_old, h_dense, y_old, q, ytmp)
+                    for j in range(n):
+                        z[i, j] = ytmp[j] - y[j]
+            else:
+                for i in range(3):
+                    for j in range(n):
+                        z[i, j] = 0.0
+            for j in range(n):
+                scale[j] = atol[j] + abs(y[j]) * rtol
+            converged = False
+            while not converged:
+                if not lu_valid:
+                    if not _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
+                        status = 4
+                        break
+                    nlu += 1
+                    lu_valid = True
+                converged, n_iter, rate, ne = _newton(
+                    sys, t, y, h, z, w, fz, ytmp, scale, newton_tol,
+                    lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat,
+                )  # fmt: skip
+                nfev += ne
+                if not converged:
+                    if current_jac:
+                        break
+                    jacobian(t, y, sys, jac)
+                    njev += 1
+                    current_jac = True
+                    lu_valid = False
+            if status != 0:
+                break
+            if not converged:
+                if fixed_step > 0.0:
+                    status = 1
+                    break
+                h_abs *= 0.5
+                lu_valid = False
+                continue
+            for j in range(n):
+                y_new[j] = y[j] + z[2, j]
+                ze = (z[0, j] * E[0] + z[1, j] * E[1] + z[2, j] * E[2]) / h
+                err[j] = f[j] + ze
+                ytmp[j] = ze
+            lu_solve(lu_r, piv_r, err)
+            for j in range(n):
+                scale[j] = atol[j] + max(abs(y[j]), abs(y_new[j])) * rtol
+            err_norm = math.sqrt(_rms(err, scale) / n)
+            safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
+            if rejected and err_norm > 1.0 and fixed_step <= 0.0:
+                for j in range(n):
+                    br[j] = y[j] + err[j]
+                rhs(t, br, sys, err, work, wmat)
+                nfev += 1
+                for j in range(n):
+                    err[j] += ytmp[j]
+                lu_solve(lu_r, piv_r, err)
+                err_norm = math.sqrt(_rms(err, scale) / n)
+            if err_norm > 1.0 and fixed_step <= 0.0:
+                factor = _predict_factor(h_abs, h_abs_old, err_norm, err_old)
+                h_abs *= max(MIN_FACTOR, safety * factor)
+                lu_valid = False
+                rejected = True
+                nrej += 1
+            else:
+                accepted = True
+        if status != 0:
+            break
+
+        finite = True
+        for j in range(n):
+            if not math.isfinite(y_new[j]):
+                finite = False
+        if not finite:
+            status = 2
+            break
+
+        if fixed_step > 0.0:
+            recompute_jac = True
+            factor = 1.0
+            lu_valid = False
+        else:
+            recompute_jac = n_iter > 2 and rate > 1e-3
+            factor = _predict_factor(h_abs, h_abs_old, err_norm, err_old)
+            factor = min(MAX_FACTOR, safety * factor)
+            if not recompute_jac and factor < 1.2:
+                factor = 1.0
+            else:
+                lu_valid = False
+        rhs(t_new, y_new, sys, f_new, work, wmat)
+        nfev += 1
+        if recompute_jac:
+            jacobian(t_new, y_new, sys, jac)
+            njev += 1
+            current_jac = True
+        else:
+            current_jac = False
+        h_abs_old = h_abs
+        err_old = err_norm
+        if fixed_step <= 0.0:
+            h_abs = h_abs * factor
+        for j in range(n):
+            err_out[j] = err[j]
+            y_old[j] = y[j]
+            q[j, 0] = z[0, j] * P[0, 0] + z[1, j] * P[1, 0] + z[2, j] * P[2, 0]
+            q[j, 1] = z[0, j] * P[0, 1] + z[1, j] * P[1, 1] + z[2, j] * P[2, 1]
+            q[j, 2] = z[0, j] * P[0, 2] + z[1, j] * P[1, 2] + z[2, j] * P[2, 2]
+            y[j] = y_new[j]
+            f[j] = f_new[j]
+        t_old = t
+        h_dense = t_new - t
+        t = t_new
+        have_dense = True
+        steps += 1
+
+        if stop_zero_v:
+            v_new = sliding_velocity(t, y, sys)
+            if v_old != 0.0 and v_new * v_old <= 0.0:
+                # Locate the zero of v on the dense output (Illinois regula falsi).
+                ta = t_old
+                tb = t
+                va = v_old
+                vb = v_new
+                side = 0
+                tc = tb
+                for _ in range(100):
+                    tc = (ta * vb - tb * va) / (vb - va)
+                    if not (ta < tc < tb):
+                        tc = 0.5 * (ta + tb)
+                    dense_eval(tc, t_old, h_dense, y_old, q, ytmp)
+                    vc = sliding_velocity(tc, ytmp, sys)
+                    if vc * vb > 0.0:
+                        tb = tc
+                        vb = vc
+                        if side == -1:
+                            va *= 0.5
+                        side = -1
+                    elif vc * va > 0.0:
+                        ta = tc
+                        va = vc
+                        if side == 1:
+                            vb *= 0.5
+                        side = 1
+                    else:
+                        break
+                    if tb - ta <= 4.0 * EPS * max(abs(tb), 1.0):
+                        break
+                dense_eval(tc, t_old, h_dense, y_old, q, y)
+                t = tc
+                event = 1.0
+            v_old = v_new
+
+        while k_sample < ns and sample_t[k_sample] <= t:
+            dense_eval(sample_t[k_sample], t_old, h_dense, y_old, q, ytmp)
+            for j in range(n):
+                samples_out[k_sample, j] = ytmp[j]
+            k_sample += 1
+        if event > 0.0:
+            break
+        if t >= t_bound and t < t1:
+            ib += 1
+            t_bound = t1
+            if ib < breaks.shape[0] and breaks[ib] < t1:
+                t_bound = breaks[ib]
+        if steps >= max_steps and t < t1:
+            status = 3
+            break
+
+    for j in range(n):
+        y_out[j] = y[j]
+    stats[0] = steps
+    stats[1] = nrej
+    stats[2] = nfev
+    stats[3] = njev
+    stats[4] = nlu
+    stats[5] = t
+    stats[6] = h_abs
+    stats[7] = event
+    return status, k_sample

@@ -1,0 +1,271 @@
+"""Python face of the compiled stiff integrator: build a system once, integrate segments.
+
+Validation happens here, once; :func:`integrate` then hands plain arrays to the
+compiled :func:`~creepgroan.solvers.radau.integrate_kernel`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from creepgroan.errors import SolverError
+from creepgroan.friction import FrictionLaw
+from creepgroan.models import LinearMechanics, Schedule
+from creepgroan.solvers import _system
+from creepgroan.solvers.radau import STATUS_MESSAGES, integrate_kernel
+
+
+@dataclass(frozen=True)
+class CompiledSystem:
+    """A brake model in the compiled kernels' layout.
+
+    Attributes
+    ----------
+    mechanics : LinearMechanics
+    law : FrictionLaw
+    speed : Schedule
+        Motor speed [rad/s].
+    normal_force : Schedule
+        Normal force [N].
+    packed : tuple
+        ``(A, b_F, b_a, c, r, kernel_id, params, speed_t, speed_v, force_t, force_v)``.
+    """
+
+    mechanics: LinearMechanics
+    law: FrictionLaw
+    speed: Schedule
+    normal_force: Schedule
+    packed: tuple
+
+    @classmethod
+    def from_parts(
+        cls,
+        mechanics: LinearMechanics,
+        law: FrictionLaw,
+        speed: Schedule,
+        normal_force: Schedule,
+    ) -> CompiledSystem:
+        st, sv = speed.arrays()
+        ft, fv = normal_force.arrays()
+        packed = (
+            np.ascontiguousarray(mechanics.state_matrix, dtype=float),
+            np.ascontiguousarray(mechanics.force_input, dtype=float),
+            np.ascontiguousarray(mechanics.acceleration_input, dtype=float),
+            np.ascontiguousarray(mechanics.velocity_output, dtype=float),
+            float(mechanics.radius),
+            int(law.kernel_id),
+            np.ascontiguousarray(law.kernel_params(), dtype=float),
+            st,
+            sv,
+            ft,
+            fv,
+        )
+        return cls(mechanics, law, speed, normal_force, packed)
+
+    @property
+    def n_states(self) -> int:
+        return self.mechanics.n_states + self.law.n_states
+
+    def breaks(self, t0: float, t1: float) -> np.ndarray:
+        """Schedule knots strictly inside ``(t0, t1)``: the inputs have kinks there."""
+        knots = np.union1d(self.packed[7], self.packed[9])
+        return np.ascontiguousarray(knots[(knots > t0) & (knots < t1)])
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``f(t, y)`` (for checks and tests; the kernels call the compiled one)."""
+        y = np.ascontiguousarray(y, dtype=float)
+        dy = np.empty_like(y)
+        _system.rhs(float(t), y, self.packed, dy, np.empty(4), np.empty((2, 2)))
+        return dy
+
+    def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Analytic ``df/dy`` at ``(t, y)``."""
+        y = np.ascontiguousarray(y, dtype=float)
+        jac = np.empty((y.size, y.size))
+        _system.jacobian(float(t), y, self.packed, jac)
+        return jac
+
+    def sliding_velocity(self, t: float, y: np.ndarray) -> float:
+        return float(
+            _system.sliding_velocity(float(t), np.ascontiguousarray(y, float), self.packed)
+        )
+
+    def typical_scales(self) -> np.ndarray:
+        """A magnitude per state, for absolute tolerances: statics under the largest force.
+
+        Positions: deflection under the largest friction force; rates: the
+        sliding speed mapped through the structure; friction states: their
+        deflections under that force.
+        """
+        mech = self.mechanics
+        n_max = max(max(self.normal_force.values), 1e-9)
+        w_max = max(max(abs(v) for v in self.speed.values), 1e-6)
+        f_c = max(self.law.break_away_force(n_max), 1e-9)
+        q = np.abs(np.linalg.solve(mech.stiffness, mech.force_vector * f_c))
+        q[0] = max(q[0], w_max * 1e-3)
+        omega = np.sqrt(np.abs(np.diag(mech.stiffness) / np.diag(mech.mass)))
+        qd = np.maximum(omega * q, 0.0)
+        qd[0] = max(qd[0], w_max)
+        qd[1:] = np.maximum(qd[1:], w_max * mech.radius * 1e-3)
+        scales = [q, qd]
+        law = self.law
+        if law.n_states:
+            if law.name in ("bristle", "dahl"):
+                scales.append(np.array([f_c / law.bristle_stiffness]))
+            elif law.name == "tomlinson":
+                scales.append(np.array([f_c / law.contact_stiffness, law.corrugation_length]))
+            else:
+                scales.append(np.ones(law.n_states))
+        return np.concatenate(scales)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """What one call of :func:`integrate` produced.
+
+    Attributes
+    ----------
+    t_end : float
+        Where the integration stopped [s] (``t1`` or the event time).
+    y_end : ndarray (n,)
+    samples : ndarray (k, n)
+        States at the requested sample times (rows ``< n_samples`` filled).
+    n_samples : int
+    event : bool
+        True if it stopped where the sliding velocity crossed zero.
+    status : int
+    message : str
+    stats : dict
+        ``steps``, ``rejected``, ``nfev``, ``njev``, ``nlu``, ``last_step``.
+    error_estimate : ndarray (n,)
+        Error estimate of the last accepted step.
+    """
+
+    t_end: float
+    y_end: np.ndarray
+    samples: np.ndarray
+    n_samples: int
+    event: bool
+    status: int
+    message: str
+    stats: dict
+    error_estimate: np.ndarray
+
+
+def integrate(
+    system: CompiledSystem,
+    y0,
+    t0: float,
+    t1: float,
+    sample_times=None,
+    *,
+    rtol: float = 1e-8,
+    atol=None,
+    stop_at_zero_velocity: bool = False,
+    max_steps: int = 2_000_000,
+    first_step: float = 0.0,
+    fixed_step: float = 0.0,
+    raise_on_failure: bool = False,
+) -> Segment:
+    """Integrate a compiled brake system with Radau IIA from ``t0`` to ``t1``.
+
+    Parameters
+    ----------
+    system : CompiledSystem
+    y0 : array_like (n,)
+        Initial state.
+    t0, t1 : float
+        Time interval [s].
+    sample_times : array_like, optional
+        Increasing output times in ``[t0, t1]``; states there come from the
+        dense output.
+    rtol : float
+        Relative tolerance.
+    atol : float or array_like, optional
+        Absolute tolerance per state; default ``rtol * typical_scales()``.
+    stop_at_zero_velocity : bool
+        Stop at the first zero crossing of the sliding velocity.
+    max_steps : int
+        Step budget; exhausting it is a failure, never a hang.
+    first_step : float
+        Initial step [s]; 0 chooses one.
+    fixed_step : float
+        > 0: constant steps without error control (convergence-order checks).
+    raise_on_failure : bool
+        Raise :class:`~creepgroan.errors.SolverError` instead of returning a
+        failed segment.
+    """
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    n = system.n_states
+    if y0.shape != (n,):
+        raise SolverError("integrate", f"initial state needs {n} entries, got {y0.shape}")
+    if not np.all(np.isfinite(y0)):
+        raise SolverError("integrate", f"initial state is not finite: {y0}")
+    if not t1 > t0:
+        raise SolverError("integrate", f"needs t1 > t0, got t0 = {t0}, t1 = {t1}")
+    if not 0 < rtol < 1:
+        raise SolverError("integrate", f"rtol must lie in (0, 1), got {rtol}")
+    if atol is None:
+        atol_arr = rtol * system.typical_scales()
+    else:
+        atol_arr = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+    if sample_times is None:
+        sample_times = np.empty(0)
+    sample_times = np.ascontiguousarray(sample_times, dtype=float)
+    samples = np.empty((sample_times.size, n))
+    y_end = np.empty(n)
+    err = np.zeros(n)
+    stats = np.zeros(8)
+    status, k = integrate_kernel(
+        system.packed,
+        y0,
+        float(t0),
+        float(t1),
+        system.breaks(t0, t1),
+        sample_times,
+        0,
+        float(rtol),
+        np.ascontiguousarray(atol_arr),
+        float(first_step),
+        int(max_steps),
+        float(fixed_step),
+        bool(stop_at_zero_velocity),
+        samples,
+        y_end,
+        err,
+        stats,
+    )
+    message = STATUS_MESSAGES.get(int(status), f"status {status}")
+    seg = Segment(
+        t_end=float(stats[5]),
+        y_end=y_end,
+        samples=samples,
+        n_samples=int(k),
+        event=bool(stats[7] > 0),
+        status=int(status),
+        message=message,
+        stats={
+            "steps": int(stats[0]),
+            "rejected": int(stats[1]),
+            "nfev": int(stats[2]),
+            "njev": int(stats[3]),
+            "nlu": int(stats[4]),
+            "last_step": float(stats[6]),
+        },
+        error_estimate=err,
+    )
+    if raise_on_failure and status != 0:
+        raise_failure(seg, system)
+    return seg
+
+
+def raise_failure(seg: Segment, system: CompiledSystem) -> None:
+    names = system.mechanics.state_names + system.law.state_names
+    state = ", ".join(f"{nm}={v:.6g}" for nm, v in zip(names, seg.y_end, strict=False))
+    raise SolverError(
+        "solver",
+        f"Radau integration failed at t = {seg.t_end:.9g} s: {seg.message} "
+        f"(after {seg.stats['steps']} steps); state: {state}",
+    )
