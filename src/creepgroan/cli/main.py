@@ -19,6 +19,7 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 COMMANDS: dict[str, str] = {
     "presets": "creepgroan.cli.presets",
     "simulate": "creepgroan.cli.simulate",
+    "stability": "creepgroan.cli.stability",
 }
 
 

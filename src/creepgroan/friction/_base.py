@@ -27,6 +27,7 @@ Rules for implementers
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from abc import ABC, abstractmethod
 from typing import ClassVar
@@ -106,4 +107,4 @@ class FrictionLaw(ABC):
 
     def to_dict(self) -> dict[str, float]:
         """The law's fields as model-file keys (``[friction]`` table)."""
-        return {k: float(getattr(self, k)) for k in self.__dataclass_fields__}  # type: ignore[attr-defined]
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}

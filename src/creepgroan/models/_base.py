@@ -125,7 +125,8 @@ class LinearMechanics:
         accel[0] = inertia  # I dOmega0/dt on the shaft row
         b_a = np.concatenate([np.zeros(m), minv @ accel])
         c = np.concatenate([np.zeros(m), velocity_row])
-        names = position_names + tuple(f"{p}_rate" for p in position_names)
+        rate_names = {"torsion_angle": "torsion_rate", "pad_displacement": "pad_velocity"}
+        names = position_names + tuple(rate_names.get(p, f"{p}_rate") for p in position_names)
         return cls(
             state_matrix=a,
             force_input=b_f,
