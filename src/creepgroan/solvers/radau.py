@@ -271,7 +271,8 @@ def integrate_kernel(
     first_step,
     max_steps,
     fixed_step,
-    stop_zero_v,
+    event_direction,
+    event_level,
     samples_out,
     y_out,
     err_out,
@@ -297,8 +298,12 @@ def integrate_kernel(
     max_steps : int
     fixed_step : float
         > 0: take steps of exactly this size without error control (order tests).
-    stop_zero_v : bool
-        Stop where the sliding velocity crosses zero (located on the dense output).
+    event_direction : int
+        0: no event; otherwise stop where the sliding velocity crosses
+        ``event_level`` (located on the dense output): 2 either way, -1 only
+        downwards, +1 only upwards.
+    event_level : float
+        Sliding velocity [m/s] of the event.
     samples_out : ndarray (ns, n)
     y_out : ndarray (n,)
         Final state.
@@ -378,7 +383,7 @@ def integrate_kernel(
     status = 0
     steps = 0
     event = 0.0
-    v_old = sliding_velocity(t, y, sys)
+    v_old = sliding_velocity(t, y, sys) - event_level
     rate = -1.0
     n_iter = 0
     err_norm = 0.0
@@ -520,9 +525,15 @@ def integrate_kernel(
         have_dense = True
         steps += 1
 
-        if stop_zero_v:
-            v_new = sliding_velocity(t, y, sys)
-            if v_old != 0.0 and v_new * v_old <= 0.0:
+        if event_direction != 0:
+            v_new = sliding_velocity(t, y, sys) - event_level
+            if event_direction == 2:
+                crossed = v_old != 0.0 and v_new * v_old <= 0.0
+            elif event_direction < 0:
+                crossed = v_old > 0.0 and v_new <= 0.0
+            else:
+                crossed = v_old < 0.0 and v_new >= 0.0
+            if crossed:
                 # Locate the zero of v on the dense output (Illinois regula falsi).
                 ta = t_old
                 tb = t
@@ -535,7 +546,7 @@ def integrate_kernel(
                     if not (ta < tc < tb):
                         tc = 0.5 * (ta + tb)
                     dense_eval(tc, t_old, h_dense, y_old, q, ytmp)
-                    vc = sliding_velocity(tc, ytmp, sys)
+                    vc = sliding_velocity(tc, ytmp, sys) - event_level
                     if vc * vb > 0.0:
                         tb = tc
                         vb = vc

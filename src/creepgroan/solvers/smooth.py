@@ -164,6 +164,8 @@ def integrate(
     rtol: float = 1e-8,
     atol=None,
     stop_at_zero_velocity: bool = False,
+    event_level: float | None = None,
+    event_direction: int = 2,
     max_steps: int = 2_000_000,
     first_step: float = 0.0,
     fixed_step: float = 0.0,
@@ -187,6 +189,10 @@ def integrate(
         Absolute tolerance per state; default ``rtol * typical_scales()``.
     stop_at_zero_velocity : bool
         Stop at the first zero crossing of the sliding velocity.
+    event_level : float, optional
+        Stop where the sliding velocity crosses this level [m/s] instead
+        (a Poincare section); ``event_direction`` 2 either way, -1 down, +1 up.
+    event_direction : int
     max_steps : int
         Step budget; exhausting it is a failure, never a hang.
     first_step : float
@@ -231,7 +237,8 @@ def integrate(
         float(first_step),
         int(max_steps),
         float(fixed_step),
-        bool(stop_at_zero_velocity),
+        _event_mode(stop_at_zero_velocity, event_level, event_direction),
+        0.0 if event_level is None else float(event_level),
         samples,
         y_end,
         err,
@@ -259,6 +266,14 @@ def integrate(
     if raise_on_failure and status != 0:
         raise_failure(seg, system)
     return seg
+
+
+def _event_mode(stop_at_zero: bool, level: float | None, direction: int) -> int:
+    if level is None and not stop_at_zero:
+        return 0
+    if direction not in (2, -1, 1):
+        raise SolverError("integrate", f"event_direction must be 2, -1 or +1, got {direction}")
+    return direction
 
 
 def raise_failure(seg: Segment, system: CompiledSystem) -> None:

@@ -1,0 +1,700 @@
+"""Model files: TOML text <-> :class:`~creepgroan.models.BrakeModel`.
+
+The format (units in brackets; every number may also be a string with a unit,
+see :mod:`creepgroan.io.units`)::
+
+    [meta]                       # optional, free text kept in BrakeModel.notes
+    title = "..."                # also: name (the model's label), source, notes...
+    [model]
+    type = "two-dof"             # one-dof | two-dof | chain | modal
+    friction = "bristle"         # a key of creepgroan.friction.FRICTION_LAWS
+    [shaft]                      # every model type
+    inertia = 0.2025             # [kg m^2]
+    stiffness = 1.036e4          # [N m/rad]
+    damping = 2.0                # [N m s/rad]
+    radius = 0.15                # [m]
+    [pad]                        # two-dof
+    mass = 6.25                  # [kg]
+    stiffness = 9.87e6           # [N/m]
+    damping = 3e3                # [N s/m]
+    [chain]                      # chain
+    masses = [..]                # [kg]
+    stiffnesses = [..]           # [N/m]
+    beta = 1e-4                  # [s]
+    pad_index = 0                # 0-based, optional (default 0)
+    suspension_index = 1         # 0-based, optional (default 1)
+    [[modes]]                    # modal, one table per mode
+    alpha = 0.01028              # [1/kg]
+    damping = 150.0              # [1/s]
+    stiffness = 3.234e5          # [1/s^2]
+    [friction]                   # the keys of the chosen law; other laws' keys are ignored
+    mu_static = 0.334
+    ...
+    [brake]
+    pressure_area = 2.8e-3       # [m^2], needed when the load is a pressure
+    [operating]
+    speed = 0.2                  # [rad/s], or {time = [..], value = [..]}
+    pressure = 9.0               # [bar] (or normal_force [N]; exactly one)
+
+Sections the chosen model type does not use are ignored (but their keys are
+still checked for typos). Every problem is a
+:class:`~creepgroan.errors.ParameterError` located in the file
+(``model.toml: shaft.stifness: unknown key; did you mean "stiffness"? ...``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import re
+import tomllib
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from creepgroan.errors import ParameterError
+from creepgroan.friction import FRICTION_LAWS, FrictionLaw
+from creepgroan.io.units import KEY_UNITS, KeyUnit, convert, convert_key
+from creepgroan.models import (
+    STRUCTURES,
+    BrakeModel,
+    Chain,
+    Modal,
+    Mode,
+    OneDof,
+    Operating,
+    Pad,
+    Schedule,
+    Shaft,
+    Structure,
+    TwoDof,
+)
+
+__all__ = [
+    "SECTIONS",
+    "apply_overrides",
+    "dump_model",
+    "friction_keys",
+    "load_model",
+    "loads_model",
+    "parse_model",
+]
+
+#: Sections of a model file, in the order :func:`dump_model` writes them.
+SECTIONS: tuple[str, ...] = (
+    "meta",
+    "model",
+    "shaft",
+    "pad",
+    "chain",
+    "modes",
+    "friction",
+    "brake",
+    "operating",
+)
+
+_MODEL_KEYS = ("type", "friction")
+_SHAFT_KEYS = ("inertia", "stiffness", "damping", "radius")
+_PAD_KEYS = ("mass", "stiffness", "damping")
+_CHAIN_REQUIRED = ("masses", "stiffnesses", "beta")
+_CHAIN_KEYS = (*_CHAIN_REQUIRED, "pad_index", "suspension_index")
+_MODE_KEYS = ("alpha", "damping", "stiffness")
+_BRAKE_KEYS = ("pressure_area",)
+_OPERATING_KEYS = ("speed", "pressure", "normal_force")
+_SCHEDULE_KEYS = ("time", "value")
+
+
+def friction_keys() -> tuple[str, ...]:
+    """Every ``[friction]`` key known to some law of ``FRICTION_LAWS``, in field order.
+
+    Returns
+    -------
+    tuple of str
+    """
+    seen: dict[str, None] = {}
+    for law in FRICTION_LAWS.values():
+        for f in dataclasses.fields(law):  # type: ignore[arg-type]
+            seen.setdefault(f.name, None)
+    return tuple(seen)
+
+
+def _section_keys(section: str) -> tuple[str, ...] | None:
+    """Allowed keys of a section; None for the free-form ``[meta]``."""
+    return {
+        "meta": None,
+        "model": _MODEL_KEYS,
+        "shaft": _SHAFT_KEYS,
+        "pad": _PAD_KEYS,
+        "chain": _CHAIN_KEYS,
+        "modes": _MODE_KEYS,
+        "friction": friction_keys(),
+        "brake": _BRAKE_KEYS,
+        "operating": _OPERATING_KEYS,
+    }[section]
+
+
+def _did_you_mean(word: str, choices: Sequence[str]) -> str:
+    match = difflib.get_close_matches(word, list(choices), n=1)
+    return f'; did you mean "{match[0]}"?' if match else ""
+
+
+def _unknown(where: str, word: str, kind: str, choices: Sequence[str]) -> ParameterError:
+    return ParameterError(
+        where, f"unknown {kind}{_did_you_mean(word, choices)} (allowed: {', '.join(choices)})"
+    )
+
+
+def _type_name(value: Any) -> str:
+    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(
+        type(value), repr(value)
+    )
+
+
+# --------------------------------------------------------------------------- checks
+
+
+def _check_tree(tree: Mapping[str, Any]) -> None:
+    """Unknown sections and keys anywhere in the file, whether the model uses them or not."""
+    for section, body in tree.items():
+        if section not in SECTIONS:
+            if not isinstance(body, dict | list):
+                raise ParameterError(
+                    section,
+                    "a key outside any section; every key belongs in a section "
+                    f"(allowed sections: {', '.join(SECTIONS)})",
+                )
+            raise _unknown(section, section, "section", SECTIONS)
+        allowed = _section_keys(section)
+        if section == "modes":
+            if not isinstance(body, list) or not all(isinstance(m, dict) for m in body):
+                raise ParameterError(
+                    "modes",
+                    f"expected [[modes]] tables (an array of tables), got {_type_name(body)}",
+                )
+            for i, mode in enumerate(body):
+                _check_keys(f"modes[{i}]", mode, _MODE_KEYS)
+            continue
+        if not isinstance(body, dict):
+            raise ParameterError(section, f"expected a [{section}] table, got {_type_name(body)}")
+        if allowed is not None:
+            _check_keys(section, body, allowed)
+        if section == "operating":
+            for key, value in body.items():
+                if isinstance(value, dict):
+                    _check_keys(f"operating.{key}", value, _SCHEDULE_KEYS)
+
+
+def _check_keys(where: str, body: Mapping[str, Any], allowed: Sequence[str]) -> None:
+    for key in body:
+        if key not in allowed:
+            raise _unknown(f"{where}.{key}", key, "key", allowed)
+
+
+def _require(where: str, body: Mapping[str, Any], required: Sequence[str], context: str = ""):
+    missing = [k for k in required if k not in body]
+    if missing:
+        what = "missing key" + ("s " if len(missing) > 1 else " ")
+        raise ParameterError(
+            where,
+            f"{what}{', '.join(missing)}{context} (required: {', '.join(required)})",
+        )
+
+
+def _section(tree: Mapping[str, Any], name: str, required: Sequence[str], context: str) -> dict:
+    if name not in tree:
+        raise ParameterError(
+            name, f"missing section [{name}]{context} (required keys: {', '.join(required)})"
+        )
+    body = tree[name]
+    _require(name, body, required, context)
+    return body
+
+
+# --------------------------------------------------------------------------- values
+
+
+def _number(section: str, key: str, value: Any, where: str | None = None) -> float:
+    return convert_key(f"{section}.{key}", value, where or f"{section}.{key}")
+
+
+def _numbers(section: str, key: str, value: Any) -> tuple[float, ...]:
+    where = f"{section}.{key}"
+    if not isinstance(value, list):
+        spec = KEY_UNITS[where]
+        raise ParameterError(
+            where, f"expected an array of numbers [{spec.unit}], got {_type_name(value)}"
+        )
+    return tuple(_number(section, key, v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+def _schedule(key: str, value: Any) -> Schedule:
+    """A constant or a ``{time = [..], value = [..]}`` table of ``operating.<key>``."""
+    where = f"operating.{key}"
+    if not isinstance(value, dict):
+        return Schedule.constant(convert_key(where, value))
+    _require(where, value, _SCHEDULE_KEYS, " of a schedule table")
+    spec = KEY_UNITS[where]
+    out = []
+    for part, unit in (("time", KEY_UNITS["schedule.time"]), ("value", spec)):
+        seq = value[part]
+        if not isinstance(seq, list):
+            seq = [seq]
+        out.append(
+            tuple(
+                convert(v, unit.unit, f"{where}.{part}[{i}]", unit.what) for i, v in enumerate(seq)
+            )
+        )
+    try:
+        return Schedule(out[0], out[1])
+    except ParameterError as exc:
+        sub = exc.where.removeprefix("schedule")
+        sub = {".times": ".time", ".values": ".value"}.get(sub, sub)
+        raise ParameterError(
+            where + sub, exc.what + " (a schedule is {time = [..] s, value = [..]})"
+        ) from None
+
+
+def _shaft(tree: Mapping[str, Any], context: str) -> Shaft:
+    body = _section(tree, "shaft", _SHAFT_KEYS, context)
+    return Shaft(**{k: _number("shaft", k, body[k]) for k in _SHAFT_KEYS})
+
+
+def _structure(tree: Mapping[str, Any], kind: str) -> Structure:
+    context = f" for a {kind} model"
+    shaft = _shaft(tree, context)
+    if kind == "one-dof":
+        return OneDof(shaft)
+    if kind == "two-dof":
+        body = _section(tree, "pad", _PAD_KEYS, context)
+        return TwoDof(shaft, Pad(**{k: _number("pad", k, body[k]) for k in _PAD_KEYS}))
+    if kind == "chain":
+        body = _section(tree, "chain", _CHAIN_REQUIRED, context)
+        extra = {k: body[k] for k in ("pad_index", "suspension_index") if k in body}
+        return Chain(
+            shaft,
+            masses=_numbers("chain", "masses", body["masses"]),
+            stiffnesses=_numbers("chain", "stiffnesses", body["stiffnesses"]),
+            beta=_number("chain", "beta", body["beta"]),
+            **extra,
+        )
+    if kind == "modal":
+        if not tree.get("modes"):
+            raise ParameterError(
+                "modes",
+                f"missing [[modes]] tables{context} (one per mode, keys: {', '.join(_MODE_KEYS)})",
+            )
+        modes = []
+        for i, body in enumerate(tree["modes"]):
+            where = f"modes[{i}]"
+            _require(where, body, _MODE_KEYS)
+            values = {k: _number("modes", k, body[k], f"{where}.{k}") for k in _MODE_KEYS}
+            try:
+                modes.append(Mode(**values))
+            except ParameterError as exc:
+                raise ParameterError(exc.where.replace("modes", where, 1), exc.what) from None
+        return Modal(shaft, tuple(modes))
+    raise AssertionError(kind)  # pragma: no cover - kind was checked against STRUCTURES
+
+
+def _friction(tree: Mapping[str, Any], law_name: str) -> FrictionLaw:
+    law = FRICTION_LAWS[law_name]
+    fields = dataclasses.fields(law)  # type: ignore[arg-type]
+    names = [f.name for f in fields]
+    required = [
+        f.name
+        for f in fields
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    ]
+    body = tree.get("friction", {})
+    missing = [k for k in required if k not in body]
+    if missing:
+        optional = [n for n in names if n not in required]
+        opt = f"; optional: {', '.join(optional)}" if optional else ""
+        raise ParameterError(
+            "friction",
+            f"missing key{'s' if len(missing) > 1 else ''} {', '.join(missing)} of the "
+            f"{law_name} law (required: {', '.join(required)}{opt})",
+        )
+    values = {}
+    for k in names:
+        if k in body:
+            spec = KEY_UNITS.get(f"friction.{k}", KeyUnit("", "a number"))
+            values[k] = convert(body[k], spec.unit, f"friction.{k}", spec.what)
+    return law(**values)
+
+
+def _operating(tree: Mapping[str, Any]) -> Operating:
+    body = _section(tree, "operating", ("speed",), " [rad/s]")
+    loads = [k for k in ("pressure", "normal_force") if k in body]
+    if len(loads) != 1:
+        got = "both" if loads else "neither"
+        raise ParameterError(
+            "operating", f"give exactly one of pressure [bar] and normal_force [N], got {got}"
+        )
+    load = loads[0]
+    return Operating(_schedule("speed", body["speed"]), **{load: _schedule(load, body[load])})
+
+
+def _model_kind(tree: Mapping[str, Any]) -> tuple[str, str]:
+    body = _section(tree, "model", _MODEL_KEYS, "")
+    kind, law = body["type"], body["friction"]
+    kinds, laws = list(STRUCTURES), list(FRICTION_LAWS)
+    if not isinstance(kind, str) or kind not in STRUCTURES:
+        raise ParameterError(
+            "model.type",
+            f"unknown model type {kind!r}{_did_you_mean(str(kind), kinds)} "
+            f"(allowed: {', '.join(kinds)})",
+        )
+    if not isinstance(law, str) or law not in FRICTION_LAWS:
+        raise ParameterError(
+            "model.friction",
+            f"unknown friction law {law!r}{_did_you_mean(str(law), laws)} "
+            f"(allowed: {', '.join(laws)})",
+        )
+    return kind, law
+
+
+def _meta(tree: Mapping[str, Any]) -> tuple[str | None, dict[str, str]]:
+    """``[meta] name`` (the label) and the other entries as text notes."""
+    meta = dict(tree.get("meta", {}))
+    name = meta.pop("name", None)
+    if name is not None and not isinstance(name, str):
+        raise ParameterError("meta.name", f"the model's label must be a string, got {name!r}")
+    return name, {k: v if isinstance(v, str) else str(v) for k, v in meta.items()}
+
+
+def parse_model(
+    tree: Mapping[str, Any], name: str | None = None, *, default_name: str = ""
+) -> BrakeModel:
+    """Build a brake model from a parsed model-file tree (no file prefix on errors).
+
+    Parameters
+    ----------
+    tree : mapping
+        The model file as parsed by :mod:`tomllib`.
+    name : str, optional
+        The model's label; defaults to ``[meta] name``, else ``default_name``.
+    default_name : str, optional
+        Label used when neither ``name`` nor ``[meta] name`` is given (a file stem).
+
+    Returns
+    -------
+    BrakeModel
+
+    Raises
+    ------
+    ParameterError
+        Located by ``section.key`` only; :func:`loads_model` adds the file.
+    """
+    _check_tree(tree)
+    kind, law = _model_kind(tree)
+    structure = _structure(tree, kind)
+    friction = _friction(tree, law)
+    brake = tree.get("brake", {})
+    area = (
+        _number("brake", "pressure_area", brake["pressure_area"])
+        if "pressure_area" in brake
+        else None
+    )
+    operating = _operating(tree)
+    meta_name, notes = _meta(tree)
+    if name is None:
+        name = default_name if meta_name is None else meta_name
+    return BrakeModel(structure, friction, operating, area, name=name, notes=notes)
+
+
+# --------------------------------------------------------------------------- overrides
+
+_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?$")
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text.strip()
+
+
+def apply_overrides(tree: Mapping[str, Any], overrides: Sequence[str] = ()) -> dict[str, Any]:
+    """Apply ``section.key=value`` overrides (the CLI's ``--set``) to a model-file tree.
+
+    The value is parsed as a TOML value when possible (``0.2``, ``[1, 2]``,
+    ``{time = [0, 5], value = [0, 9]}``), else kept as a string (``one-dof``,
+    ``9 bar``). Keys may go deeper (``operating.speed.time``) and index arrays
+    of tables (``modes[1].alpha``; the index one past the end appends a mode).
+
+    Parameters
+    ----------
+    tree : mapping
+        A parsed model file; it is not modified.
+    overrides : sequence of str
+        ``"section.key=value"`` items, applied in order.
+
+    Returns
+    -------
+    dict
+        A modified deep copy of ``tree``.
+
+    Raises
+    ------
+    ParameterError
+        Located at ``--set <item>``: no ``=``, no ``section.key``, an unknown
+        section or key (with a did-you-mean), or a path through a non-table.
+    """
+    out = copy.deepcopy(dict(tree))
+    for item in overrides:
+        if "=" not in item:
+            raise ParameterError(f"--set {item}", "expected section.key=value")
+        path, text = item.split("=", 1)
+        path = path.strip()
+        where = f"--set {path}"
+        parts = path.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise ParameterError(
+                where, f"expected section.key=value (sections: {', '.join(SECTIONS)})"
+            )
+        parsed = [_PART.match(p) for p in parts]
+        if not all(parsed):
+            raise ParameterError(
+                where, "each part of the key is a name, optionally with an [index]"
+            )
+        steps = [(m.group(1), None if m.group(2) is None else int(m.group(2))) for m in parsed]
+        section, index = steps[0]
+        if section not in SECTIONS:
+            raise _unknown(where, section, "section", SECTIONS)
+        if (section == "modes") != (index is not None):
+            raise ParameterError(
+                where,
+                "only [[modes]] is an array of tables: write modes[i].key (0-based)"
+                if section == "modes"
+                else f"[{section}] is a table, not an array: write {section}.key",
+            )
+        allowed = _section_keys(section)
+        key = steps[1][0]
+        if allowed is not None and key not in allowed:
+            raise _unknown(where, key, "key", allowed)
+        _set_path(out, steps, _parse_value(text), where)
+    return out
+
+
+def _set_path(tree: dict, steps: list[tuple[str, int | None]], value: Any, where: str) -> None:
+    node: Any = tree
+    trail = ""
+    for i, (name, index) in enumerate(steps):
+        last = i == len(steps) - 1
+        trail = f"{trail}.{name}" if trail else name
+        if not isinstance(node, dict):
+            raise ParameterError(where, f"{trail.rsplit('.', 1)[0]} is not a table")
+        if index is None:
+            if last:
+                node[name] = value
+                return
+            node = node.setdefault(name, {})
+            continue
+        seq = node.setdefault(name, [])
+        if not isinstance(seq, list):
+            raise ParameterError(where, f"{trail} is not an array of tables")
+        if index > len(seq):
+            raise ParameterError(
+                where, f"index {index} out of range: {trail} has {len(seq)} entries (0-based)"
+            )
+        if index == len(seq):
+            seq.append({})
+        trail = f"{trail}[{index}]"
+        if last:
+            seq[index] = value
+            return
+        node = seq[index]
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+# --------------------------------------------------------------------------- load / dump
+
+
+def _parse_toml(text: str, source: str) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = " ".join(str(exc).split())
+        raise ParameterError(
+            source, f"TOML syntax error: {message} (the file must be valid TOML)"
+        ) from None
+
+
+def loads_model(
+    text: str,
+    name: str | None = None,
+    overrides: Sequence[str] = (),
+    *,
+    source: str | None = None,
+) -> BrakeModel:
+    """Build a brake model from model-file text.
+
+    Parameters
+    ----------
+    text : str
+        TOML text in the model-file format (module docstring).
+    name : str, optional
+        The model's label; defaults to ``[meta] name``, else ``""``.
+    overrides : sequence of str
+        ``section.key=value`` items applied before building (:func:`apply_overrides`).
+    source : str, optional
+        What to call the text in messages (a file name); defaults to ``name``
+        or ``"<model>"``.
+
+    Returns
+    -------
+    BrakeModel
+
+    Raises
+    ------
+    ParameterError
+        ``<source>: <section.key>: <what is wrong and allowed>``.
+    """
+    return _loads(text, name, overrides, source or name or "<model>", "")
+
+
+def _loads(
+    text: str, name: str | None, overrides: Sequence[str], label: str, default_name: str
+) -> BrakeModel:
+    tree = apply_overrides(_parse_toml(text, label), overrides)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            model = parse_model(tree, name, default_name=default_name)
+        except ParameterError as exc:
+            raise exc.within(label) from None
+    for w in caught:  # re-emit outside, located in the file
+        warnings.warn(f"{label}: {w.message}", w.category, stacklevel=3)
+    return model
+
+
+def load_model(
+    source: str | Path, name: str | None = None, overrides: Sequence[str] = ()
+) -> BrakeModel:
+    """Read a model file.
+
+    Parameters
+    ----------
+    source : str or Path
+        Path of a TOML model file.
+    name : str, optional
+        The model's label; defaults to ``[meta] name``, else the file's stem.
+    overrides : sequence of str
+        ``section.key=value`` items applied before building.
+
+    Returns
+    -------
+    BrakeModel
+
+    Raises
+    ------
+    ParameterError
+        Unreadable file, TOML syntax error (with its line), or any invalid
+        value, each prefixed with the file name.
+    """
+    path = Path(source)
+    label = str(source)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(label, "cannot read the model file: not UTF-8 text") from None
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ParameterError(
+            label, f"cannot read the model file: {reason} (give a readable TOML file or a preset)"
+        ) from None
+    return _loads(text, name, overrides, label, path.stem)
+
+
+def _fmt(value: Any) -> str:
+    """One TOML value (floats keep full precision)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        return tomli_w.dumps({"v": value})[4:].rstrip("\n")
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_fmt(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"cannot write {value!r} as TOML")  # pragma: no cover
+
+
+def _key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else _fmt(key)
+
+
+def _table(header: str, body: Mapping[str, Any]) -> str:
+    lines = [header] + [f"{_key(k)} = {_fmt(v)}" for k, v in body.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _structure_tables(structure: Structure) -> list[str]:
+    s = structure.shaft
+    out = [_table("[shaft]", {k: float(getattr(s, k)) for k in _SHAFT_KEYS})]
+    if isinstance(structure, TwoDof):
+        out.append(_table("[pad]", {k: float(getattr(structure.pad, k)) for k in _PAD_KEYS}))
+    elif isinstance(structure, Chain):
+        body = {
+            "masses": [float(x) for x in structure.masses],
+            "stiffnesses": [float(x) for x in structure.stiffnesses],
+            "beta": float(structure.beta),
+            "pad_index": int(structure.pad_index),
+            "suspension_index": int(structure.suspension_index),
+        }
+        out.append(_table("[chain]", body))
+    elif isinstance(structure, Modal):
+        for mode in structure.modes:
+            out.append(_table("[[modes]]", {k: float(getattr(mode, k)) for k in _MODE_KEYS}))
+    return out
+
+
+def dump_model(model: BrakeModel) -> str:
+    """Write a brake model as model-file TOML text.
+
+    ``loads_model(dump_model(m)) == m`` (the label travels as ``[meta] name``;
+    floats are written with full precision).
+
+    Parameters
+    ----------
+    model : BrakeModel
+
+    Returns
+    -------
+    str
+        TOML text.
+    """
+    meta = {k: v for k, v in model.notes.items() if k != "name"}
+    if model.name:
+        meta = {"name": model.name, **meta}
+    tables = ["# creepgroan model file (units: see creepgroan.io.model_file)\n"]
+    if meta:
+        tables.append(_table("[meta]", meta))
+    structure = model.structure
+    tables.append(_table("[model]", {"type": structure.kind, "friction": model.friction.name}))
+    tables.extend(_structure_tables(structure))
+    # FrictionLaw.to_dict() also walks the ClassVars (name, kernel_id): list real fields.
+    friction = {
+        f.name: float(getattr(model.friction, f.name))
+        for f in dataclasses.fields(model.friction)  # type: ignore[arg-type]
+    }
+    if friction:
+        tables.append(_table("[friction]", friction))
+    if model.pressure_area is not None:
+        tables.append(_table("[brake]", {"pressure_area": float(model.pressure_area)}))
+    op = model.operating
+    body: dict[str, Any] = {"speed": op.speed.to_toml()}
+    if op.pressure is not None:
+        body["pressure"] = op.pressure.to_toml()
+    if op.normal_force is not None:
+        body["normal_force"] = op.normal_force.to_toml()
+    tables.append(_table("[operating]", body))
+    return "\n".join(tables)

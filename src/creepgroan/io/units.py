@@ -1,0 +1,196 @@
+"""Units of model-file values: plain numbers or strings with units, converted with pint.
+
+Every numeric key of a model file has a documented unit (:data:`KEY_UNITS`). A
+plain number is taken in that unit; a string such as ``"9 bar"``, ``"0.9 MPa"``,
+``"2 N*m*s"`` or ``"150 mm"`` is parsed by pint, checked for the key's
+dimension and converted to the documented unit. All documented units are SI
+except the brake pressure, whose model unit is bar (so ``"0.9 MPa"`` gives
+``9.0``). Radians are dimensionless, so ``"100 N*m"`` is a valid torsional
+stiffness [N m/rad].
+
+A single :class:`pint.UnitRegistry` is created on first use and cached; no
+global pint settings are changed.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+from creepgroan.errors import ParameterError
+
+__all__ = ["KEY_UNITS", "KeyUnit", "convert", "convert_key", "unit_registry"]
+
+
+@dataclass(frozen=True)
+class KeyUnit:
+    """The documented unit of a model-file key.
+
+    Parameters
+    ----------
+    unit : str
+        A pint expression of the unit the model uses (``""`` for dimensionless).
+    what : str
+        What the quantity is, for messages (e.g. ``"a torsional damping"``).
+    """
+
+    unit: str
+    what: str
+
+
+#: ``section.key`` -> documented unit. Schedule knots of ``operating.*`` use the
+#: unit of their key for ``value`` and seconds for ``time``.
+KEY_UNITS: dict[str, KeyUnit] = {
+    "shaft.inertia": KeyUnit("kg*m^2", "a moment of inertia"),
+    "shaft.stiffness": KeyUnit("N*m", "a torsional stiffness"),
+    "shaft.damping": KeyUnit("N*m*s", "a torsional damping"),
+    "shaft.radius": KeyUnit("m", "a friction radius"),
+    "pad.mass": KeyUnit("kg", "a mass"),
+    "pad.stiffness": KeyUnit("N/m", "a stiffness"),
+    "pad.damping": KeyUnit("N*s/m", "a damping"),
+    "chain.masses": KeyUnit("kg", "a mass"),
+    "chain.stiffnesses": KeyUnit("N/m", "a stiffness"),
+    "chain.beta": KeyUnit("s", "a stiffness-proportional damping factor"),
+    "modes.alpha": KeyUnit("1/kg", "a modal gain"),
+    "modes.damping": KeyUnit("1/s", "a modal damping"),
+    "modes.stiffness": KeyUnit("1/s^2", "a modal stiffness"),
+    "friction.mu_static": KeyUnit("", "a friction coefficient"),
+    "friction.mu_dynamic": KeyUnit("", "a friction coefficient"),
+    "friction.stribeck_velocity": KeyUnit("m/s", "a velocity"),
+    "friction.stribeck_exponent": KeyUnit("", "an exponent"),
+    "friction.bristle_stiffness": KeyUnit("N/m", "a contact stiffness"),
+    "friction.bristle_damping": KeyUnit("N*s/m", "a contact damping"),
+    "friction.viscous_damping": KeyUnit("N*s/m", "a viscous friction coefficient"),
+    "friction.corrugation_length": KeyUnit("m", "a length"),
+    "friction.contact_stiffness": KeyUnit("N/m", "a contact stiffness"),
+    "friction.tip_damping": KeyUnit("N*s/m", "a damping"),
+    "brake.pressure_area": KeyUnit("m^2", "an area"),
+    "operating.speed": KeyUnit("rad/s", "an angular speed"),
+    "operating.pressure": KeyUnit("bar", "a brake pressure"),
+    "operating.normal_force": KeyUnit("N", "a force"),
+    "schedule.time": KeyUnit("s", "a time"),
+}
+
+
+@functools.lru_cache(maxsize=1)
+def unit_registry():
+    """The pint unit registry used for model files (created once, on first use).
+
+    Returns
+    -------
+    pint.UnitRegistry
+    """
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def _shown(unit: str) -> str:
+    return unit if unit else "a dimensionless number"
+
+
+def convert(value, unit: str, where: str, what: str = "") -> float:
+    """Convert one model-file value to ``unit``.
+
+    Parameters
+    ----------
+    value : float, int or str
+        A plain number (already in ``unit``) or a string with a unit
+        (``"9 bar"``); a string holding only a number counts as a plain number.
+    unit : str
+        Target unit as a pint expression; ``""`` for dimensionless.
+    where : str
+        The key, for messages (``"shaft.damping"``).
+    what : str, optional
+        What the quantity is, for messages (``"a torsional damping"``).
+
+    Returns
+    -------
+    float
+        The value in ``unit`` (may be NaN or inf if given so; range checks are
+        the parameter dataclasses' job).
+
+    Raises
+    ------
+    ParameterError
+        The value is not a number or a quantity, or its unit does not convert
+        to ``unit``.
+    """
+    suffix = f" ({what})" if what else ""
+    if isinstance(value, bool):
+        raise ParameterError(
+            where,
+            f"expected a number in {_shown(unit)}{suffix} or a string with a unit, got {value!r}",
+        )
+    if isinstance(value, int | float):
+        return float(value)
+    if not isinstance(value, str):
+        raise ParameterError(
+            where,
+            f"expected a number in {_shown(unit)}{suffix} or a string with a unit "
+            f'(e.g. "{_example(unit)}"), got {value!r}',
+        )
+    text = value.strip()
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    ureg = unit_registry()
+    import pint
+
+    try:
+        quantity = ureg.Quantity(text)
+    except Exception as exc:  # pint raises a zoo of errors for malformed input
+        reason = _reason(exc)
+        raise ParameterError(
+            where,
+            f'"{value}" is not a quantity with a unit{reason}; expected {_shown(unit)}{suffix}',
+        ) from None
+    try:
+        magnitude = quantity.to(unit if unit else "dimensionless").magnitude
+    except pint.errors.DimensionalityError:
+        raise ParameterError(
+            where, f'"{value}" does not convert to {_shown(unit)}{suffix}'
+        ) from None
+    except Exception as exc:
+        raise ParameterError(
+            where, f'"{value}" does not convert to {_shown(unit)}{suffix}{_reason(exc)}'
+        ) from None
+    try:
+        return float(magnitude)
+    except (TypeError, ValueError):
+        raise ParameterError(where, f'"{value}" is not a single number') from None
+
+
+def convert_key(key: str, value, where: str | None = None) -> float:
+    """Convert the value of a documented model-file key to its model unit.
+
+    Parameters
+    ----------
+    key : str
+        ``section.key`` of :data:`KEY_UNITS` (e.g. ``"operating.pressure"``).
+    value : float, int or str
+        Plain number in the key's unit, or a string with a unit.
+    where : str, optional
+        Location for messages; defaults to ``key`` (e.g. ``"modes[2].alpha"``).
+
+    Returns
+    -------
+    float
+        The value in the key's documented unit (SI; bar for pressure).
+    """
+    spec = KEY_UNITS[key]
+    return convert(value, spec.unit, where or key, spec.what)
+
+
+def _example(unit: str) -> str:
+    return f"1 {unit}" if unit else "0.3"
+
+
+def _reason(exc: Exception) -> str:
+    import pint
+
+    if isinstance(exc, pint.errors.UndefinedUnitError):
+        names = ", ".join(f'"{u}"' for u in exc.unit_names) if exc.unit_names else ""
+        return f": unknown unit {names}" if names else ": unknown unit"
+    return ""
