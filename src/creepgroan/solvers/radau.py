@@ -52,6 +52,7 @@ P = np.array(
     ]
 )
 NEWTON_MAXITER = 6
+FIXED_STEP_MAXITER = 50  # fixed steps cannot shrink: iterate the collocation system to convergence
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 EPS = np.finfo(float).eps
@@ -148,9 +149,15 @@ def _predict_factor(h_abs, h_abs_old, err, err_old):
 
 @njit(cache=True)
 def _newton(
-    sys, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat
-):
+    sys, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat,
+    t_last, maxiter,
+):  # fmt: skip
     """Simplified Newton iterations on the collocation system (z in/out).
+
+    ``t_last`` is the time of the last stage (``c = 1``): the step's end, or
+    just left of it where the step ends on a schedule knot, so that the stage
+    sees the input slope of the interval it belongs to. ``maxiter`` caps the
+    iterations (``NEWTON_MAXITER`` with step-size control).
 
     Returns (converged, iterations, rate, function evaluations).
     """
@@ -165,12 +172,12 @@ def _newton(
     converged = False
     nfev = 0
     k = 0
-    for k in range(NEWTON_MAXITER):
+    for k in range(maxiter):
         finite = True
         for i in range(3):
             for j in range(n):
                 ytmp[j] = y[j] + z[i, j]
-            rhs(t + h * C[i], ytmp, sys, fz[i], work, wmat)
+            rhs(t + h * C[i] if i < 2 else t_last, ytmp, sys, fz[i], work, wmat)
             nfev += 1
             for j in range(n):
                 if not math.isfinite(fz[i, j]):
@@ -196,9 +203,7 @@ def _newton(
         dw_norm = math.sqrt(acc / (3 * n))
         if dw_norm_old >= 0.0:
             rate = dw_norm / dw_norm_old
-        if rate >= 0.0 and (
-            rate >= 1.0 or rate ** (NEWTON_MAXITER - k) / (1.0 - rate) * dw_norm > tol
-        ):
+        if rate >= 0.0 and (rate >= 1.0 or rate ** (maxiter - k) / (1.0 - rate) * dw_norm > tol):
             break
         for i in range(3):
             for j in range(n):
@@ -336,6 +341,7 @@ def integrate_kernel(
     piv_r = np.empty(n, dtype=np.int64)
     piv_c = np.empty(n, dtype=np.int64)
     z = np.zeros((3, n))
+    z0 = np.zeros((3, n))
     w = np.zeros((3, n))
     fz = np.empty((3, n))
     dw = np.empty((3, n))
@@ -354,8 +360,12 @@ def integrate_kernel(
 
     rtol_newton = max(rtol, 1e-13)
     newton_tol = max(10.0 * EPS / rtol_newton, min(0.03, rtol_newton**0.5))
+    newton_maxiter = NEWTON_MAXITER
     if fixed_step > 0.0:
-        newton_tol = 1e-10
+        # Converge far below the discretisation error, but no further than
+        # double precision can (the scale is atol + rtol |y|).
+        newton_tol = max(1e-10, 100.0 * EPS / rtol_newton)
+        newton_maxiter = FIXED_STEP_MAXITER
 
     t = t0
     while k_sample < ns and sample_t[k_sample] <= t0:
@@ -376,6 +386,7 @@ def integrate_kernel(
         h_abs = first_step
     else:
         h_abs = _initial_step(sys, t0, y, f, t_bound, rtol, atol, work, wmat)
+        nfev += 1
     h_abs_old = -1.0
     err_old = -1.0
     lu_valid = False
@@ -384,6 +395,9 @@ def integrate_kernel(
     steps = 0
     event = 0.0
     v_old = sliding_velocity(t, y, sys) - event_level
+    if abs(v_old) <= 1e-10 * abs(event_level):
+        # Starting on the event surface (e.g. restarting at the last event): not armed yet.
+        v_old = 0.0
     rate = -1.0
     n_iter = 0
     err_norm = 0.0
@@ -409,6 +423,8 @@ def integrate_kernel(
                 t_new = t_bound
             h = t_new - t
             h_abs = h
+            # A step ending on a knot (a break or t1) takes its last stage from the left.
+            t_last = np.nextafter(t_new, -np.inf) if t_new == t_bound else t_new
             if have_dense:
                 for i in range(3):
                     dense_eval(t + h * C[i], t_old, h_dense, y_old, q, ytmp)
@@ -420,6 +436,7 @@ def integrate_kernel(
                         z[i, j] = 0.0
             for j in range(n):
                 scale[j] = atol[j] + abs(y[j]) * rtol
+            z0[:, :] = z
             converged = False
             while not converged:
                 if not lu_valid:
@@ -430,7 +447,7 @@ def integrate_kernel(
                     lu_valid = True
                 converged, n_iter, rate, ne = _newton(
                     sys, t, y, h, z, w, fz, ytmp, scale, newton_tol,
-                    lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat,
+                    lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat, t_last, newton_maxiter,
                 )  # fmt: skip
                 nfev += ne
                 if not converged:
@@ -440,6 +457,7 @@ def integrate_kernel(
                     njev += 1
                     current_jac = True
                     lu_valid = False
+                    z[:, :] = z0  # retry from the predictor, not the failed iterate
             if status != 0:
                 break
             if not converged:

@@ -1,0 +1,230 @@
+"""The stick-slip limit cycle from a stick initial state, and the regions of the map.
+
+Thesis 3.2.1 (and the guide): region I = stable steady sliding and no
+stick-slip cycle from a stick start; II = stable steady sliding and a stable
+stick-slip cycle; III = unstable steady sliding and a stable stick-slip cycle.
+Class 4 is an unstable steady sliding whose oscillation never sticks (a pure
+slip limit cycle) — never silently called III.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from creepgroan.analysis.stability import stability
+from creepgroan.errors import ParameterError
+from creepgroan.models import BrakeModel
+from creepgroan.simulation import compile_model, initial_state
+from creepgroan.solvers.cycles import CYCLE_FIELDS, N_FIELDS, stick_slip_cycle
+
+REGION_FAILED = 0
+REGION_I = 1
+REGION_II = 2
+REGION_III = 3
+REGION_SLIP_CYCLE = 4
+
+REGION_NAMES = {
+    REGION_FAILED: "failed",
+    REGION_I: "I",
+    REGION_II: "II",
+    REGION_III: "III",
+    REGION_SLIP_CYCLE: "4 (unstable, pure slip)",
+}
+
+
+@dataclass(frozen=True)
+class CycleSettings:
+    """How the stick-slip cycle is searched for.
+
+    Attributes
+    ----------
+    rtol : float
+        Relative tolerance of the integrator.
+    tol : float
+        Convergence of the Poincare returns, in units of each state's typical
+        magnitude (``CompiledSystem.typical_scales``).
+    min_cycles, max_cycles : int
+        Returns before convergence is accepted; returns before giving up
+        (stick-slip that persists without settling still counts as a cycle).
+    stick_tolerance : float
+        A sample sticks while ``|v| < stick_tolerance r Omega0``.
+    section_fraction : float
+        The Poincare section is ``v = section_fraction r Omega0``, passed downwards.
+    samples_per_period : int
+        Samples per shaft period for the cycle's statistics.
+    """
+
+    rtol: float = 1e-6
+    tol: float = 1e-4
+    min_cycles: int = 3
+    max_cycles: int = 150
+    stick_tolerance: float = 0.01
+    section_fraction: float = 0.5
+    samples_per_period: int = 256
+
+    def __post_init__(self) -> None:
+        if not 0 < self.rtol < 1e-2:
+            raise ParameterError("rtol", f"must lie in (0, 1e-2), got {self.rtol}")
+        if not 0 < self.tol < 1:
+            raise ParameterError("tol", f"must lie in (0, 1), got {self.tol}")
+        if not 1 <= self.min_cycles <= self.max_cycles:
+            raise ParameterError("max_cycles", "needs 1 <= min_cycles <= max_cycles")
+
+
+@dataclass(frozen=True)
+class StickSlipCycle:
+    """The outcome of the cycle search at one operating point.
+
+    Attributes
+    ----------
+    exists : bool
+        A stick-slip cycle persists from the initial state.
+    converged : bool
+        Its Poincare returns converged (False: persisted without settling).
+    n_cycles : int
+    amplitude : float
+        Peak-to-peak torsion angle [rad] over the last cycle (NaN if none).
+    rate_amplitude : float
+        Peak-to-peak torsion rate [rad/s].
+    period : float
+        [s].
+    stick_fraction : float
+    friction_range : tuple of float
+        Min and max friction force over the last cycle [N].
+    simulated_time : float
+        [s].
+    status : int
+        Integrator status (0 ok).
+    """
+
+    exists: bool
+    converged: bool
+    n_cycles: int
+    amplitude: float
+    rate_amplitude: float
+    period: float
+    stick_fraction: float
+    friction_range: tuple[float, float]
+    simulated_time: float
+    status: int
+
+    @property
+    def frequency(self) -> float:
+        """Stick-slip frequency [Hz] (NaN without a cycle)."""
+        return 1.0 / self.period if self.exists and self.period > 0 else float("nan")
+
+
+def _cycle_window(model: BrakeModel, speed: float, normal_force: float) -> float:
+    """An upper bound of one stick-slip period [s]: a few shaft periods plus stick time."""
+    shaft = model.structure.shaft
+    t_n = 2 * np.pi / shaft.natural_frequency
+    law = model.friction
+    mu_s = getattr(law, "mu_static", getattr(law, "mu_dynamic", 0.0))
+    mu_d = getattr(law, "mu_dynamic", mu_s)
+    stick = 2 * normal_force * (abs(mu_s - mu_d) + 0.05 * max(mu_s, mu_d)) * shaft.radius
+    return 4.0 * t_n + 3.0 * stick / (shaft.stiffness * speed)
+
+
+def find_stick_slip_cycle(
+    model: BrakeModel,
+    *,
+    speed: float | None = None,
+    pressure: float | None = None,
+    normal_force: float | None = None,
+    initial: str = "stick",
+    settings: CycleSettings | None = None,
+) -> StickSlipCycle:
+    """Search the stick-slip limit cycle from the ``initial`` state (Eq. 4.3 analogue).
+
+    Smooth laws only (bristle, Dahl, Prandtl-Tomlinson); a set-valued law's
+    cycle comes from the switch method.
+    """
+    settings = settings or CycleSettings()
+    if model.friction.set_valued:
+        raise ParameterError(
+            "friction", "the cycle search runs on smooth laws; Coulomb cycles use the switch method"
+        )
+    if speed is not None or pressure is not None or normal_force is not None:
+        model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+    system = compile_model(model)
+    w = float(system.speed(0.0))
+    force = float(system.normal_force(0.0))
+    if w <= 0:
+        raise ParameterError("speed", f"the cycle search needs a motor speed > 0, got {w}")
+    y0 = initial_state(system, initial).state
+    r = system.mechanics.radius
+    scales = system.typical_scales()
+    window = _cycle_window(model, w, force)
+    t_n = 2 * np.pi / model.structure.shaft.natural_frequency
+    ns = int(np.clip(settings.samples_per_period * window / t_n, 64, 200_000))
+    out = np.empty(N_FIELDS)
+    stick_slip_cycle(
+        system.packed,
+        y0,
+        settings.section_fraction * r * w,
+        settings.stick_tolerance * r * w,
+        window,
+        ns,
+        settings.rtol,
+        settings.rtol * scales,
+        scales,
+        settings.tol,
+        settings.min_cycles,
+        settings.max_cycles,
+        out,
+    )
+    res = dict(zip(CYCLE_FIELDS, out, strict=True))
+    exists = bool(res["has_cycle"] > 0)
+    return StickSlipCycle(
+        exists=exists,
+        converged=bool(res["converged"] > 0),
+        n_cycles=int(res["n_cycles"]),
+        amplitude=float(res["amplitude"]) if exists else float("nan"),
+        rate_amplitude=float(res["rate_amplitude"]) if exists else float("nan"),
+        period=float(res["period"]) if exists else float("nan"),
+        stick_fraction=float(res["stick_fraction"]) if exists else 0.0,
+        friction_range=(float(res["friction_min"]), float(res["friction_max"]))
+        if exists
+        else (float("nan"), float("nan")),
+        simulated_time=float(res["t_end"]),
+        status=int(res["status"]),
+    )
+
+
+def region_of(unstable: bool, cycle_exists: bool) -> int:
+    """The region code from the two criteria (thesis rules plus class 4)."""
+    if unstable:
+        return REGION_III if cycle_exists else REGION_SLIP_CYCLE
+    return REGION_II if cycle_exists else REGION_I
+
+
+@dataclass(frozen=True)
+class Classification:
+    """Region of one operating point with the evidence for it."""
+
+    region: int
+    max_real_eigenvalue: float
+    cycle: StickSlipCycle
+
+    @property
+    def name(self) -> str:
+        return REGION_NAMES[self.region]
+
+
+def classify(
+    model: BrakeModel,
+    *,
+    speed: float | None = None,
+    pressure: float | None = None,
+    normal_force: float | None = None,
+    settings: CycleSettings | None = None,
+) -> Classification:
+    """Region I, II, III or 4 of one operating point (0 if the cycle search failed)."""
+    if speed is not None or pressure is not None or normal_force is not None:
+        model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+    st = stability(model)
+    cycle = find_stick_slip_cycle(model, settings=settings)
+    region = REGION_FAILED if cycle.status != 0 else region_of(not st.stable, cycle.exists)
+    return Classification(region, st.max_real_eigenvalue, cycle)
