@@ -116,11 +116,9 @@ class StickSlipCycle:
         return 1.0 / self.period if self.exists and self.period > 0 else float("nan")
 
 
-def _cycle_window(model: BrakeModel, speed: float, normal_force: float) -> float:
+def _cycle_window(shaft, law, speed: float, normal_force: float) -> float:
     """An upper bound of one stick-slip period [s]: a few shaft periods plus stick time."""
-    shaft = model.structure.shaft
     t_n = 2 * np.pi / shaft.natural_frequency
-    law = model.friction
     mu_s = getattr(law, "mu_static", getattr(law, "mu_dynamic", 0.0))
     mu_d = getattr(law, "mu_dynamic", mu_s)
     stick = 2 * normal_force * (abs(mu_s - mu_d) + 0.05 * max(mu_s, mu_d)) * shaft.radius
@@ -148,7 +146,14 @@ def find_stick_slip_cycle(
         )
     if speed is not None or pressure is not None or normal_force is not None:
         model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
-    system = compile_model(model)
+    return cycle_on_system(compile_model(model), model.structure.shaft, initial, settings)
+
+
+def cycle_on_system(
+    system, shaft, initial: str = "stick", settings: CycleSettings | None = None
+) -> StickSlipCycle:
+    """:func:`find_stick_slip_cycle` on an already compiled system (maps call this)."""
+    settings = settings or CycleSettings()
     w = float(system.speed(0.0))
     force = float(system.normal_force(0.0))
     if w <= 0:
@@ -156,8 +161,8 @@ def find_stick_slip_cycle(
     y0 = initial_state(system, initial).state
     r = system.mechanics.radius
     scales = system.typical_scales()
-    window = _cycle_window(model, w, force)
-    t_n = 2 * np.pi / model.structure.shaft.natural_frequency
+    window = _cycle_window(shaft, system.law, w, force)
+    t_n = 2 * np.pi / shaft.natural_frequency
     ns = int(np.clip(settings.samples_per_period * window / t_n, 64, 200_000))
     out = np.empty(N_FIELDS)
     stick_slip_cycle(
@@ -177,17 +182,18 @@ def find_stick_slip_cycle(
     )
     res = dict(zip(CYCLE_FIELDS, out, strict=True))
     exists = bool(res["has_cycle"] > 0)
+    nan = float("nan")
     return StickSlipCycle(
         exists=exists,
         converged=bool(res["converged"] > 0),
         n_cycles=int(res["n_cycles"]),
-        amplitude=float(res["amplitude"]) if exists else float("nan"),
-        rate_amplitude=float(res["rate_amplitude"]) if exists else float("nan"),
-        period=float(res["period"]) if exists else float("nan"),
+        amplitude=float(res["amplitude"]) if exists else nan,
+        rate_amplitude=float(res["rate_amplitude"]) if exists else nan,
+        period=float(res["period"]) if exists else nan,
         stick_fraction=float(res["stick_fraction"]) if exists else 0.0,
         friction_range=(float(res["friction_min"]), float(res["friction_max"]))
         if exists
-        else (float("nan"), float("nan")),
+        else (nan, nan),
         simulated_time=float(res["t_end"]),
         status=int(res["status"]),
     )

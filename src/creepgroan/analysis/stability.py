@@ -110,6 +110,44 @@ def stability(
     )
 
 
+def equilibrium_states(mechanics, law, speed: float, normal_forces) -> np.ndarray:
+    """Steady-sliding states at motor ``speed`` [rad/s] for each normal force [N] (Eq. 3.44).
+
+    Rows: positions ``K^-1 B_F F_eq``, zero rates, the law's steady internal states.
+    """
+    forces = np.atleast_1d(np.asarray(normal_forces, dtype=float))
+    v0 = mechanics.radius * speed
+    f_eq = np.asarray(law.steady_friction(np.full(forces.shape, v0), forces), dtype=float)
+    unit = np.linalg.solve(mechanics.stiffness, mechanics.force_vector)
+    m = mechanics.n_positions
+    states = np.zeros((forces.size, 2 * m + law.n_states))
+    states[:, :m] = np.outer(f_eq, unit)
+    for k, nk in enumerate(forces):
+        states[k, 2 * m :] = law.steady_states(v0, float(nk))
+    return states
+
+
+def max_real_eigenvalues(mechanics, law, speed: float, normal_forces) -> np.ndarray:
+    """Largest real part of the Jacobian's eigenvalues [1/s] along a line of normal forces.
+
+    The batched path of the map: one compiled call for the Jacobians, one
+    batched eigenvalue solve.
+    """
+    from creepgroan.models import Schedule
+    from creepgroan.solvers import _system
+    from creepgroan.solvers.smooth import CompiledSystem
+
+    forces = np.atleast_1d(np.asarray(normal_forces, dtype=float))
+    states = equilibrium_states(mechanics, law, speed, forces)
+    system = CompiledSystem.from_parts(
+        mechanics, law, Schedule.constant(speed), Schedule.constant(float(forces[0]))
+    )
+    n = states.shape[1]
+    jac = np.empty((forces.size, n, n))
+    _system.jacobians_at(system.packed, np.full(forces.size, float(speed)), forces, states, jac)
+    return np.linalg.eigvals(jac).real.max(axis=1)
+
+
 def max_real_eigenvalue(model: BrakeModel, speed: float, normal_force: float) -> float:
     """Largest real part of the Jacobian's eigenvalues at steady sliding [1/s]."""
     return stability(model, speed=speed, normal_force=normal_force).max_real_eigenvalue

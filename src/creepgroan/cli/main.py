@@ -17,6 +17,7 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 
 #: Subcommand name -> module (under creepgroan.cli) that defines it.
 COMMANDS: dict[str, str] = {
+    "map": "creepgroan.cli.map",
     "presets": "creepgroan.cli.presets",
     "simulate": "creepgroan.cli.simulate",
     "stability": "creepgroan.cli.stability",

@@ -211,3 +211,24 @@ def outputs(ts, ys, sys, friction_out, velocity_out, speed_out, force_out, accel
         force_out[k] = force
         for i in range(n):
             accel_out[k, i] = dy[i]
+
+
+@njit(cache=True)
+def jacobians_at(sys, speeds, forces, states, out):
+    """Jacobians at states ``states[k]`` with constant inputs ``speeds[k]``, ``forces[k]``."""
+    zero = np.zeros(1)
+    for k in range(states.shape[0]):
+        s2 = (
+            sys[0],
+            sys[1],
+            sys[2],
+            sys[3],
+            sys[4],
+            sys[5],
+            sys[6],
+            zero,
+            np.array([speeds[k]]),
+            zero,
+            np.array([forces[k]]),
+        )
+        jacobian(0.0, states[k], s2, out[k])

@@ -1,0 +1,160 @@
+"""``creepgroan map``: the map of creep groan over speed and pressure (or normal force)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from creepgroan.errors import ParameterError
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "map",
+        help="the map of creep groan: regions I/II/III over speed and pressure",
+        description=(
+            "Classify a grid of operating points into region I (stable, no stick-slip), "
+            "II (stable steady sliding and a stick-slip cycle), III (unstable, stick-slip) "
+            "and 4 (unstable, pure slip oscillation). A:B:N means N points from A to B."
+        ),
+    )
+    p.add_argument("model", metavar="MODEL", help="preset name or .toml model file")
+    p.add_argument("--speed", metavar="A:B:N", required=True, help="motor speeds [rad/s]")
+    load = p.add_mutually_exclusive_group(required=True)
+    load.add_argument("--pressure", metavar="A:B:M", help="brake pressures [bar]")
+    load.add_argument("--normal-force", metavar="A:B:M", help="normal forces [N]")
+    p.add_argument("--out", metavar="FILE.nc", help="write the map as NetCDF")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the map")
+    p.add_argument("--workers", metavar="K", help="local worker processes (all cores)")
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:port) to run tiles on"
+    )
+    p.add_argument(
+        "--resume", action="store_true", help="continue from the checkpoints beside --out"
+    )
+    p.add_argument(
+        "--exhaustive", action="store_true", help="full cycle search at every cell (the check)"
+    )
+    p.add_argument("--rtol", default="1e-6", help="integrator tolerance of the cycle search")
+    p.add_argument(
+        "--set",
+        metavar="SECTION.KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a model-file value (repeatable)",
+    )
+    p.set_defaults(run=run)
+    return p
+
+
+def parse_range(option: str, text: str) -> tuple[float, float, int]:
+    """``A:B:N`` -> (A, B, N): N points from A to B inclusive."""
+    from creepgroan.cli._common import number
+
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ParameterError(option, f"expected A:B:N (N points from A to B), got {text!r}")
+    a = number(option, parts[0], nonnegative=True)
+    b = number(option, parts[1], nonnegative=True)
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise ParameterError(option, f"N must be an integer >= 1, got {parts[2]!r}") from None
+    if n < 1:
+        raise ParameterError(option, f"N must be >= 1, got {n}")
+    if n > 1 and not b > a:
+        raise ParameterError(option, f"needs B > A for N > 1, got {text!r}")
+    if n == 1 and a != b:
+        raise ParameterError(option, "N = 1 needs A = B")
+    return a, b, n
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from creepgroan.analysis.limit_cycle import REGION_NAMES, CycleSettings
+    from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
+    from creepgroan.cli._common import number
+    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.io.presets import resolve_model
+
+    speed = parse_range("--speed", args.speed)
+    if speed[0] <= 0:
+        raise ParameterError("--speed", "map speeds must be > 0 rad/s")
+    if args.pressure is not None:
+        kind, load = "pressure", parse_range("--pressure", args.pressure)
+    else:
+        kind, load = "normal_force", parse_range("--normal-force", args.normal_force)
+    workers = None
+    if args.workers is not None:
+        workers = int(number("--workers", args.workers, positive=True))
+    rtol = number("--rtol", args.rtol, positive=True)
+    if args.resume and not args.out:
+        raise ParameterError("--resume", "needs --out (the checkpoints live beside it)")
+    if args.out:
+        check_writable(args.out, "--out")
+    if args.plot:
+        check_writable(args.plot, "--plot")
+    model = resolve_model(args.model, args.set)
+    grid = MapGrid(
+        tuple(np.linspace(*speed)) if speed[2] > 1 else (speed[0],),
+        tuple(np.linspace(*load)) if load[2] > 1 else (load[0],),
+        kind,
+    )
+    options = MapOptions(exhaustive=args.exhaustive, cycle=CycleSettings(rtol=rtol))
+    checkpoint = f"{args.out}.tiles" if args.out else None
+    bar = _Progress()
+    try:
+        ds = creep_groan_map(
+            model,
+            grid,
+            options,
+            workers=workers,
+            scheduler=args.scheduler,
+            checkpoint_dir=checkpoint,
+            resume=args.resume,
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    if args.out:
+        write_netcdf(ds, args.out)
+        from creepgroan.analysis.maps import Checkpoints
+
+        Checkpoints.discard(checkpoint)
+    if args.plot:
+        from creepgroan.plot.maps import save_map_plot
+
+        save_map_plot(ds, args.plot)
+    counts = {REGION_NAMES[k]: int((ds.region.values == k).sum()) for k in REGION_NAMES}
+    print(
+        f"map: {grid.shape[0]} x {grid.shape[1]} cells ({ds.attrs['mode']}); "
+        + ", ".join(f"{k}: {v}" for k, v in counts.items() if v)
+    )
+    return 0
+
+
+class _Progress:
+    """tqdm over tiles on stderr (with ETA)."""
+
+    def __init__(self) -> None:
+        self._bar = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total,
+                desc="map tiles",
+                file=sys.stderr,
+                leave=False,
+                disable=None if os.environ.get("CI") is None else True,
+            )
+        self._bar.n = done
+        self._bar.refresh()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
