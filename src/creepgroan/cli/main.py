@@ -9,6 +9,7 @@ with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
 from __future__ import annotations
 
 import argparse
+import os
 import importlib
 import sys
 import warnings
@@ -17,6 +18,7 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 
 #: Subcommand name -> module (under creepgroan.cli) that defines it.
 COMMANDS: dict[str, str] = {
+    "bifurcation": "creepgroan.cli.bifurcation",
     "map": "creepgroan.cli.map",
     "presets": "creepgroan.cli.presets",
     "simulate": "creepgroan.cli.simulate",
@@ -64,6 +66,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (e.g. `| head`): stop quietly, as other tools do.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     finally:
         warnings.showwarning = previous
 
