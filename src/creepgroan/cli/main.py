@@ -9,8 +9,8 @@ with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
 from __future__ import annotations
 
 import argparse
-import os
 import importlib
+import os
 import sys
 import warnings
 
