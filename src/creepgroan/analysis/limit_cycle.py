@@ -234,3 +234,49 @@ def classify(
     cycle = find_stick_slip_cycle(model, settings=settings)
     region = REGION_FAILED if cycle.status != 0 else region_of(not st.stable, cycle.exists)
     return Classification(region, st.max_real_eigenvalue, cycle)
+
+
+def cycle_boundary(
+    model: BrakeModel,
+    bracket: tuple[float, float],
+    *,
+    speed: float | None = None,
+    pressure: float | None = None,
+    normal_force: float | None = None,
+    settings: CycleSettings | None = None,
+    rel_tol: float = 1e-3,
+) -> float:
+    """Where the stick-slip cycle from stick appears or vanishes (the I/II boundary).
+
+    Give one of ``speed`` [rad/s], ``pressure`` [bar], ``normal_force`` [N] as
+    the fixed value; the other coordinate (speed if a load is given, else the
+    model's load kind) is bisected inside ``bracket``, whose ends must differ in
+    cycle existence.
+    """
+    if (speed is None) == (pressure is None and normal_force is None):
+        raise ParameterError("cycle_boundary", "fix either the speed or the load")
+    lo, hi = (float(bracket[0]), float(bracket[1]))
+    if not 0 <= lo < hi:
+        raise ParameterError("bracket", f"needs 0 <= lo < hi, got {bracket}")
+
+    def exists(x: float) -> bool:
+        if speed is None:
+            kw = {"speed": x, "pressure": pressure, "normal_force": normal_force}
+        elif model.operating.pressure is not None:
+            kw = {"speed": speed, "pressure": x}
+        else:
+            kw = {"speed": speed, "normal_force": x}
+        return find_stick_slip_cycle(model, settings=settings, **kw).exists
+
+    e_lo, e_hi = exists(lo), exists(hi)
+    if e_lo == e_hi:
+        raise ParameterError(
+            "bracket", f"the cycle {'exists' if e_lo else 'is absent'} at both ends {bracket}"
+        )
+    while hi - lo > rel_tol * max(abs(hi), 1e-12):
+        mid = 0.5 * (lo + hi)
+        if exists(mid) == e_lo:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

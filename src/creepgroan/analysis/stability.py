@@ -175,6 +175,23 @@ def critical_normal_force(
     )
 
 
+def critical_speed(
+    model: BrakeModel, normal_force: float, lower: float = 1e-3, upper: float = 10.0
+) -> float:
+    """Motor speed [rad/s] where steady sliding under ``normal_force`` changes stability."""
+    fa = max_real_eigenvalue(model, lower, normal_force)
+    fb = max_real_eigenvalue(model, upper, normal_force)
+    if fa * fb > 0:
+        raise ParameterError(
+            "critical_speed",
+            f"stability does not change between {lower:g} and {upper:g} rad/s "
+            f"at {normal_force:g} N",
+        )
+    return float(
+        brentq(lambda w: max_real_eigenvalue(model, w, normal_force), lower, upper, xtol=1e-12)
+    )
+
+
 def calibrate_pressure_area(model: BrakeModel, speed: float, critical_pressure: float) -> float:
     """Pressure area [m^2] that puts the II/III boundary at ``(speed, critical_pressure)``.
 
