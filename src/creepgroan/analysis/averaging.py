@@ -56,13 +56,13 @@ differ, is in ``docs/averaging.md``; the short version:
   cycle. The boundary is ``A_slip(Omega0, N) = R_ss(Omega0, N)`` with
   ``R_ss`` measured about the slip cycle's own centre ``dtheta_eq``
   (``mu_c = mu(r Omega0)``, not ``mu_d`` as in the thesis, which mixes the
-  centres of the Coulomb and the Stribeck slip phases). Eq. 3.38 misses the
-  ``1/k^2`` of Eq. 3.36 (errata 3) and prints ``omega0^5`` where Eq. 3.37 has
-  ``beta^6 omega0^6 gamma^2/256`` under the root (errata 5). Because
-  ``R_ss >= Omega0/omega0``, this crossing always lies beyond the point where
-  the slip cycle first touches the stick line ``A omega0 = Omega0``
-  (``criterion="grazing"``, closed form ``kappa = w/(2 j(w))``); for the
-  thesis' rigs both lie within about 1 % of each other.
+  centres of the Coulomb and the Stribeck slip phases). The printed Eq. 3.38
+  does carry the ``1/k_theta^2`` that Eq. 3.36 lacks (errata 3), but prints
+  ``omega0^5`` where Eq. 3.37 has ``beta^6 omega0^6 gamma^2/256`` under the
+  root (errata 5). Because ``R_ss >= Omega0/omega0``, this crossing always
+  lies beyond the point where the slip cycle first touches the stick line
+  ``A omega0 = Omega0`` (``criterion="grazing"``, closed form
+  ``kappa = w/(2 j(w))``); for the idealized brake both agree to < 0.4 %.
 
 All functions broadcast over ``speed`` [rad/s] and ``normal_force`` [N].
 """
