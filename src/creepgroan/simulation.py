@@ -226,8 +226,7 @@ def _dataset(model, system, times, states, stick, friction, stick_tolerance):
     spd = np.empty(n)
     nf = np.empty(n)
     dy = np.empty((n, system.n_states))
-    kernel_system = system.packed
-    _system.outputs(times, np.ascontiguousarray(states), kernel_system, fr, vel, spd, nf, dy)
+    _system.outputs(times, np.ascontiguousarray(states), *system.packed, fr, vel, spd, nf, dy)
     m = mech.n_positions
     data = {
         "torsion_angle": states[:, 0],

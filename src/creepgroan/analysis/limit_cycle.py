@@ -166,7 +166,7 @@ def cycle_on_system(
     ns = int(np.clip(settings.samples_per_period * window / t_n, 64, 200_000))
     out = np.empty(N_FIELDS)
     stick_slip_cycle(
-        system.packed,
+        *system.packed,
         y0,
         settings.section_fraction * r * w,
         settings.stick_tolerance * r * w,

@@ -144,7 +144,7 @@ def max_real_eigenvalues(mechanics, law, speed: float, normal_forces) -> np.ndar
     )
     n = states.shape[1]
     jac = np.empty((forces.size, n, n))
-    _system.jacobians_at(system.packed, np.full(forces.size, float(speed)), forces, states, jac)
+    _system.jacobians_at(*system.packed, np.full(forces.size, float(speed)), forces, states, jac)
     return np.linalg.eigvals(jac).real.max(axis=1)
 
 

@@ -8,8 +8,12 @@ internal states ``z``::
     dz/dt = h(z, v, N)
     v     = r Omega0(t) + c . x
 
-The system travels as a tuple ``(A, b_F, b_a, c, r, law, params, speed_t,
-speed_v, force_t, force_v)``; ``law`` is the friction law's ``kernel_id``:
+The system travels as two flat arrays, ``sf`` (float64 data) and ``si``
+(int64 layout), built by :func:`pack`: passing two arrays instead of a tuple of
+eleven keeps the reference counting of each call small, which is most of the
+cost of a right-hand side this size. ``si`` holds ``[n_m, law, off_A, off_bF,
+off_ba, off_c, off_p, off_st, n_st, off_sv, off_ft, n_ft, off_fv]``; ``sf[0]``
+is the friction radius ``r``. ``law`` is the friction law's ``kernel_id``:
 
 0. none: ``F = 0``.
 1. kinetic branch of a set-valued law (Coulomb/Stribeck while sliding):
@@ -20,7 +24,8 @@ speed_v, force_t, force_v)``; ``law`` is the friction law's ``kernel_id``:
 4. Prandtl-Tomlinson (overdamped tip, see :mod:`creepgroan.friction.tomlinson`):
    states ``(e, s)``, params ``[mu_s, a, k_t, gamma]``.
 
-All functions are allocation-free over caller-provided arrays.
+All functions are allocation-free over caller-provided arrays, except the
+Jacobian's small scratch.
 """
 
 from __future__ import annotations
@@ -33,180 +38,239 @@ from numba import njit
 TWO_PI = 2.0 * math.pi
 G_FLOOR = 1e-12  # [N] floor of the Stribeck force g = N mu(v), keeps N = 0 finite
 
+# Indices into the layout array ``si``.
+NM, LAW, OFF_A, OFF_BF, OFF_BA, OFF_C, OFF_P, OFF_ST, N_ST, OFF_SV, OFF_FT, N_FT, OFF_FV = range(13)
+LAYOUT_SIZE = 13
 
-@njit(cache=True)
-def schedule_value(t, ts, vs):
+
+def pack(a, b_f, b_a, c, radius, law, params, speed_t, speed_v, force_t, force_v):
+    """The flat ``(sf, si)`` layout of a system (see the module docstring)."""
+    nm = a.shape[0]
+    blocks = [np.array([float(radius)]), a.ravel(), b_f, b_a, c, params, speed_t, speed_v]
+    blocks += [force_t, force_v]
+    offsets = np.cumsum([0] + [b.size for b in blocks])
+    si = np.array(
+        [
+            nm,
+            int(law),
+            offsets[1],
+            offsets[2],
+            offsets[3],
+            offsets[4],
+            offsets[5],
+            offsets[6],
+            speed_t.size,
+            offsets[7],
+            offsets[8],
+            force_t.size,
+            offsets[9],
+        ],
+        dtype=np.int64,
+    )
+    sf = np.ascontiguousarray(np.concatenate([np.asarray(b, dtype=float).ravel() for b in blocks]))
+    return sf, si
+
+
+def unpack_schedules(sf, si):
+    """``(speed_t, speed_v, force_t, force_v)`` views of a packed system."""
+    st = sf[si[OFF_ST] : si[OFF_ST] + si[N_ST]]
+    sv = sf[si[OFF_SV] : si[OFF_SV] + si[N_ST]]
+    ft = sf[si[OFF_FT] : si[OFF_FT] + si[N_FT]]
+    fv = sf[si[OFF_FV] : si[OFF_FV] + si[N_FT]]
+    return st, sv, ft, fv
+
+
+@njit(cache=True, inline="always")
+def schedule_value(t, sf, off_t, off_v, n):
     """Value and slope of a piecewise-linear schedule held constant outside its knots."""
-    n = ts.shape[0]
-    if n == 1 or t <= ts[0]:
-        return vs[0], 0.0
-    if t >= ts[n - 1]:
-        return vs[n - 1], 0.0
-    k = np.searchsorted(ts, t, side="right") - 1
-    slope = (vs[k + 1] - vs[k]) / (ts[k + 1] - ts[k])
-    return vs[k] + slope * (t - ts[k]), slope
+    if n == 1 or t <= sf[off_t]:
+        return sf[off_v], 0.0
+    if t >= sf[off_t + n - 1]:
+        return sf[off_v + n - 1], 0.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if sf[off_t + mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    t0 = sf[off_t + lo]
+    slope = (sf[off_v + lo + 1] - sf[off_v + lo]) / (sf[off_t + lo + 1] - t0)
+    return sf[off_v + lo] + slope * (t - t0), slope
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
     """``mu(|v|)`` and its derivative with respect to ``|v|``."""
     u = v_abs / v_s
     if u == 0.0:
-        e = 1.0
         dmu = -(mu_s - mu_d) / v_s if alpha == 1.0 else 0.0
         return mu_s, dmu
-    ua = u**alpha
+    ua = u if alpha == 1.0 else (u * u if alpha == 2.0 else u**alpha)
     e = math.exp(-ua)
     mu = mu_d + (mu_s - mu_d) * e
     dmu = -(mu_s - mu_d) * e * alpha * ua / v_abs
     return mu, dmu
 
 
-@njit(cache=True)
-def friction(law, p, z, v, normal_force, dz, jac, dF_dz, dF_dv_out, dh_dz, dh_dv):
-    """Friction force, internal-state rates and (if ``jac``) their derivatives.
-
-    Returns ``(F, dF/dv)``; writes ``dz`` (rates), and with ``jac`` also
-    ``dF_dz[j]``, ``dh_dz[i, j]``, ``dh_dv[i]``. ``dF_dv_out`` is unused
-    (kept for a uniform signature) and may be any length-1 array.
-    """
-    sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-    va = abs(v)
-    if law == 0:
-        return 0.0, 0.0
-    if law == 1:
-        mu, dmu = stribeck(va, p[0], p[1], p[2], p[3])
-        return normal_force * mu * sgn, normal_force * dmu
-    if law == 2:
-        s0 = p[1]
-        fc = max(p[0] * normal_force, G_FLOOR)
-        h = v - s0 * va * z[0] / fc
-        dz[0] = h
-        if jac:
-            dF_dz[0] = s0
-            dh_dz[0, 0] = -s0 * va / fc
-            dh_dv[0] = 1.0 - s0 * sgn * z[0] / fc
-        return s0 * z[0], 0.0
-    if law == 3:
-        s0 = p[4]
-        s1 = p[5]
-        s2 = p[6]
-        mu, dmu = stribeck(va, p[0], p[1], p[2], p[3])
-        g = max(normal_force * mu, G_FLOOR)
-        h = v - s0 * va * z[0] / g
-        dz[0] = h
-        dhdv = 1.0 - s0 * z[0] * sgn * (g - va * normal_force * dmu) / (g * g)
-        if jac:
-            dhdz = -s0 * va / g
-            dF_dz[0] = s0 + s1 * dhdz
-            dh_dz[0, 0] = dhdz
-            dh_dv[0] = dhdv
-        return s0 * z[0] + s1 * h + s2 * v, s1 * dhdv + s2
-    if law == 4:
-        a = p[1]
-        kt = p[2]
-        gam = p[3]
-        f0 = p[0] * normal_force
-        ph = TWO_PI * (z[0] - z[1]) / a
-        sn = math.sin(ph)
-        dz[0] = v - (kt * z[0] + f0 * sn) / gam
-        dz[1] = v
-        if jac:
-            c = f0 * math.cos(ph) * TWO_PI / a / gam
-            dF_dz[0] = kt
-            dF_dz[1] = 0.0
-            dh_dz[0, 0] = -kt / gam - c
-            dh_dz[0, 1] = c
-            dh_dz[1, 0] = 0.0
-            dh_dz[1, 1] = 0.0
-            dh_dv[0] = 1.0
-            dh_dv[1] = 1.0
-        return kt * z[0], 0.0
-    return 0.0, 0.0
-
-
-@njit(cache=True)
-def inputs(t, sys):
+@njit(cache=True, inline="always")
+def inputs(t, sf, si):
     """Motor speed, its rate, and normal force at time ``t``."""
-    speed, accel = schedule_value(t, sys[7], sys[8])
-    force, _ = schedule_value(t, sys[9], sys[10])
+    speed, accel = schedule_value(t, sf, si[OFF_ST], si[OFF_SV], si[N_ST])
+    force, _ = schedule_value(t, sf, si[OFF_FT], si[OFF_FV], si[N_FT])
     return speed, accel, force
 
 
+@njit(cache=True, inline="always")
+def _velocity(t, y, sf, si):
+    speed, accel, force = inputs(t, sf, si)
+    oc = si[OFF_C]
+    v = sf[0] * speed
+    for i in range(si[NM]):
+        v += sf[oc + i] * y[i]
+    return v, accel, force
+
+
 @njit(cache=True)
-def sliding_velocity(t, y, sys):
-    c = sys[3]
-    speed, _, _ = inputs(t, sys)
-    v = sys[4] * speed
-    for i in range(c.shape[0]):
-        v += c[i] * y[i]
+def sliding_velocity(t, y, sf, si):
+    v, _, _ = _velocity(t, y, sf, si)
     return v
 
 
-@njit(cache=True)
-def rhs(t, y, sys, dy, work, work_mat):
-    """``dy = f(t, y)``; returns the friction force.
+@njit(cache=True, inline="always")
+def _friction_rates(law, sf, op, y, nm, v, normal_force, dy):
+    """Friction force; writes the internal-state rates into ``dy[nm:]``."""
+    va = abs(v)
+    if law == 0:
+        return 0.0
+    sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    if law == 1:
+        mu, _ = stribeck(va, sf[op], sf[op + 1], sf[op + 2], sf[op + 3])
+        return normal_force * mu * sgn
+    if law == 2:
+        s0 = sf[op + 1]
+        fc = max(sf[op] * normal_force, G_FLOOR)
+        z = y[nm]
+        dy[nm] = v - s0 * va * z / fc
+        return s0 * z
+    if law == 3:
+        s0 = sf[op + 4]
+        mu, _ = stribeck(va, sf[op], sf[op + 1], sf[op + 2], sf[op + 3])
+        g = max(normal_force * mu, G_FLOOR)
+        z = y[nm]
+        h = v - s0 * va * z / g
+        dy[nm] = h
+        return s0 * z + sf[op + 5] * h + sf[op + 6] * v
+    if law == 4:
+        kt = sf[op + 2]
+        e = y[nm]
+        sn = math.sin(TWO_PI * (e - y[nm + 1]) / sf[op + 1])
+        dy[nm] = v - (kt * e + sf[op] * normal_force * sn) / sf[op + 3]
+        dy[nm + 1] = v
+        return kt * e
+    return 0.0
 
-    ``work`` (length >= 1) and ``work_mat`` (shape >= (1, 1)) are scratch.
-    """
-    a, b_f, b_a, c, r, law, p = sys[0], sys[1], sys[2], sys[3], sys[4], sys[5], sys[6]
-    nm = a.shape[0]
-    speed, accel, force = inputs(t, sys)
-    v = r * speed
+
+@njit(cache=True)
+def rhs(t, y, sf, si, dy):
+    """``dy = f(t, y)``; returns the friction force."""
+    nm = si[NM]
+    v, accel, force = _velocity(t, y, sf, si)
+    f = _friction_rates(si[LAW], sf, si[OFF_P], y, nm, v, force, dy)
+    oa = si[OFF_A]
+    ob = si[OFF_BF]
+    oba = si[OFF_BA]
     for i in range(nm):
-        v += c[i] * y[i]
-    z = y[nm:]
-    dz = dy[nm:]
-    f, _ = friction(law, p, z, v, force, dz, False, work, work, work_mat, work)
-    for i in range(nm):
-        acc = b_f[i] * f + b_a[i] * accel
+        acc = sf[ob + i] * f + sf[oba + i] * accel
+        row = oa + i * nm
         for j in range(nm):
-            acc += a[i, j] * y[j]
+            acc += sf[row + j] * y[j]
         dy[i] = acc
     return f
 
 
 @njit(cache=True)
-def jacobian(t, y, sys, jac_out):
-    """Analytic Jacobian ``df/dy`` into ``jac_out`` (n, n)."""
-    a, b_f, c, r, law, p = sys[0], sys[1], sys[3], sys[4], sys[5], sys[6]
-    nm = a.shape[0]
-    n = y.shape[0]
-    nz = n - nm
-    speed, _, force = inputs(t, sys)
-    v = r * speed
-    for i in range(nm):
-        v += c[i] * y[i]
-    dz = np.empty(max(nz, 1))
-    df_dz = np.zeros(max(nz, 1))
-    dh_dz = np.zeros((max(nz, 1), max(nz, 1)))
-    dh_dv = np.zeros(max(nz, 1))
-    one = np.zeros(1)
-    _, df_dv = friction(law, p, y[nm:], v, force, dz, True, df_dz, one, dh_dz, dh_dv)
-    for i in range(nm):
-        for j in range(nm):
-            jac_out[i, j] = a[i, j] + b_f[i] * df_dv * c[j]
-        for k in range(nz):
-            jac_out[i, nm + k] = b_f[i] * df_dz[k]
-    for k in range(nz):
-        for j in range(nm):
-            jac_out[nm + k, j] = dh_dv[k] * c[j]
-        for m in range(nz):
-            jac_out[nm + k, nm + m] = dh_dz[k, m]
+def friction_derivatives(law, sf, op, z, v, normal_force, dF_dz, dh_dz, dh_dv):
+    """``dF/dv`` (returned), ``dF/dz``, ``dh/dz`` and ``dh/dv`` of the friction law."""
+    sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    va = abs(v)
+    if law == 1:
+        _, dmu = stribeck(va, sf[op], sf[op + 1], sf[op + 2], sf[op + 3])
+        return normal_force * dmu
+    if law == 2:
+        s0 = sf[op + 1]
+        fc = max(sf[op] * normal_force, G_FLOOR)
+        dF_dz[0] = s0
+        dh_dz[0, 0] = -s0 * va / fc
+        dh_dv[0] = 1.0 - s0 * sgn * z[0] / fc
+        return 0.0
+    if law == 3:
+        s0 = sf[op + 4]
+        s1 = sf[op + 5]
+        mu, dmu = stribeck(va, sf[op], sf[op + 1], sf[op + 2], sf[op + 3])
+        g = max(normal_force * mu, G_FLOOR)
+        dhdv = 1.0 - s0 * z[0] * sgn * (g - va * normal_force * dmu) / (g * g)
+        dhdz = -s0 * va / g
+        dF_dz[0] = s0 + s1 * dhdz
+        dh_dz[0, 0] = dhdz
+        dh_dv[0] = dhdv
+        return s1 * dhdv + sf[op + 6]
+    if law == 4:
+        a = sf[op + 1]
+        kt = sf[op + 2]
+        gam = sf[op + 3]
+        ph = TWO_PI * (z[0] - z[1]) / a
+        c = sf[op] * normal_force * math.cos(ph) * TWO_PI / a / gam
+        dF_dz[0] = kt
+        dF_dz[1] = 0.0
+        dh_dz[0, 0] = -kt / gam - c
+        dh_dz[0, 1] = c
+        dh_dz[1, 0] = 0.0
+        dh_dz[1, 1] = 0.0
+        dh_dv[0] = 1.0
+        dh_dv[1] = 1.0
+        return 0.0
+    return 0.0
 
 
 @njit(cache=True)
-def outputs(ts, ys, sys, friction_out, velocity_out, speed_out, force_out, accel_out):
+def jacobian(t, y, sf, si, jac_out):
+    """Analytic Jacobian ``df/dy`` into ``jac_out`` (n, n)."""
+    nm = si[NM]
+    n = y.shape[0]
+    nz = n - nm
+    v, _, force = _velocity(t, y, sf, si)
+    k = max(nz, 1)
+    df_dz = np.zeros(k)
+    dh_dz = np.zeros((k, k))
+    dh_dv = np.zeros(k)
+    df_dv = friction_derivatives(si[LAW], sf, si[OFF_P], y[nm:], v, force, df_dz, dh_dz, dh_dv)
+    oa = si[OFF_A]
+    ob = si[OFF_BF]
+    oc = si[OFF_C]
+    for i in range(nm):
+        for j in range(nm):
+            jac_out[i, j] = sf[oa + i * nm + j] + sf[ob + i] * df_dv * sf[oc + j]
+        for m in range(nz):
+            jac_out[i, nm + m] = sf[ob + i] * df_dz[m]
+    for m in range(nz):
+        for j in range(nm):
+            jac_out[nm + m, j] = dh_dv[m] * sf[oc + j]
+        for q in range(nz):
+            jac_out[nm + m, nm + q] = dh_dz[m, q]
+
+
+@njit(cache=True)
+def outputs(ts, ys, sf, si, friction_out, velocity_out, speed_out, force_out, accel_out):
     """Friction force, sliding velocity, inputs and ``dx/dt`` at sample rows."""
     n = ys.shape[1]
     dy = np.empty(n)
-    work = np.empty(4)
-    work_mat = np.empty((2, 2))
     for k in range(ts.shape[0]):
         y = ys[k]
-        friction_out[k] = rhs(ts[k], y, sys, dy, work, work_mat)
-        velocity_out[k] = sliding_velocity(ts[k], y, sys)
-        speed, _, force = inputs(ts[k], sys)
+        friction_out[k] = rhs(ts[k], y, sf, si, dy)
+        velocity_out[k] = sliding_velocity(ts[k], y, sf, si)
+        speed, _, force = inputs(ts[k], sf, si)
         speed_out[k] = speed
         force_out[k] = force
         for i in range(n):
@@ -214,21 +278,13 @@ def outputs(ts, ys, sys, friction_out, velocity_out, speed_out, force_out, accel
 
 
 @njit(cache=True)
-def jacobians_at(sys, speeds, forces, states, out):
-    """Jacobians at states ``states[k]`` with constant inputs ``speeds[k]``, ``forces[k]``."""
-    zero = np.zeros(1)
+def jacobians_at(sf, si, speeds, forces, states, out):
+    """Jacobians at ``states[k]`` with constant inputs ``speeds[k]``, ``forces[k]``.
+
+    ``sf``/``si`` must have constant (one-knot) schedules; they are overwritten in a copy.
+    """
+    sf2 = sf.copy()
     for k in range(states.shape[0]):
-        s2 = (
-            sys[0],
-            sys[1],
-            sys[2],
-            sys[3],
-            sys[4],
-            sys[5],
-            sys[6],
-            zero,
-            np.array([speeds[k]]),
-            zero,
-            np.array([forces[k]]),
-        )
-        jacobian(0.0, states[k], s2, out[k])
+        sf2[si[OFF_SV]] = speeds[k]
+        sf2[si[OFF_FV]] = forces[k]
+        jacobian(0.0, states[k], sf2, si, out[k])

@@ -42,7 +42,8 @@ N_FIELDS = len(CYCLE_FIELDS)
 
 @njit(cache=True)
 def stick_slip_cycle(
-    sys,
+    sf,
+    si,
     y0,
     section_level,
     stick_level,
@@ -64,8 +65,6 @@ def stick_slip_cycle(
     err = np.empty(n)
     stats = np.zeros(8)
     dy = np.empty(n)
-    work = np.empty(max(n, 4))
-    wmat = np.empty((2, 2))
     ns = samples_per_cycle_time
     samples = np.empty((ns, n))
     sample_t = np.empty(ns)
@@ -92,7 +91,7 @@ def stick_slip_cycle(
         for k in range(ns):
             sample_t[k] = t + (k + 1) * dt
         status, k_filled = integrate_kernel(
-            sys, y, t, t + max_cycle_time, breaks, sample_t, 0, rtol, atol, first_step,
+            sf, si, y, t, t + max_cycle_time, breaks, sample_t, 0, rtol, atol, first_step,
             1_000_000, 0.0, -1, section_level, samples, y_end, err, stats,
         )  # fmt: skip
         if status != 0:
@@ -108,12 +107,12 @@ def stick_slip_cycle(
         flo = math.inf
         fhi = -math.inf
         stick_n = 0
-        m = sys[0].shape[0] // 2
+        m = si[0] // 2
         for k in range(k_filled + 1):
             yk = samples[k] if k < k_filled else y_end
             tk = sample_t[k] if k < k_filled else t_new
-            f = rhs(tk, yk, sys, dy, work, wmat)
-            v = sliding_velocity(tk, yk, sys)
+            f = rhs(tk, yk, sf, si, dy)
+            v = sliding_velocity(tk, yk, sf, si)
             if abs(v) < stick_level:
                 stick_n += 1
             lo = min(lo, yk[0])

@@ -95,7 +95,7 @@ def lu_factor(a, piv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_solve(lu, piv, b):
     """Solve ``A x = b`` in place of ``b`` from :func:`lu_factor`'s output."""
     n = lu.shape[0]
@@ -117,7 +117,7 @@ def lu_solve(lu, piv, b):
         b[i] = acc / lu[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rms(x, scale):
     acc = 0.0
     for i in range(x.shape[0]):
@@ -126,7 +126,7 @@ def _rms(x, scale):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dense_eval(tau, t_old, h, y_old, q, out):
     """Collocation polynomial of the last step at time ``tau`` (may extrapolate)."""
     x = (tau - t_old) / h
@@ -149,7 +149,7 @@ def _predict_factor(h_abs, h_abs_old, err, err_old):
 
 @njit(cache=True)
 def _newton(
-    sys, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat,
+    sf, si, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw,
     t_last, maxiter,
 ):  # fmt: skip
     """Simplified Newton iterations on the collocation system (z in/out).
@@ -177,7 +177,7 @@ def _newton(
         for i in range(3):
             for j in range(n):
                 ytmp[j] = y[j] + z[i, j]
-            rhs(t + h * C[i] if i < 2 else t_last, ytmp, sys, fz[i], work, wmat)
+            rhs(t + h * C[i] if i < 2 else t_last, ytmp, sf, si, fz[i])
             nfev += 1
             for j in range(n):
                 if not math.isfinite(fz[i, j]):
@@ -235,7 +235,7 @@ def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
 
 
 @njit(cache=True)
-def _initial_step(sys, t0, y0, f0, t_bound, rtol, atol, work, wmat):
+def _initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
     n = y0.shape[0]
     scale = np.empty(n)
     for i in range(n):
@@ -251,7 +251,7 @@ def _initial_step(sys, t0, y0, f0, t_bound, rtol, atol, work, wmat):
     for i in range(n):
         y1[i] = y0[i] + h0 * f0[i]
     f1 = np.empty(n)
-    rhs(t0 + h0, y1, sys, f1, work, wmat)
+    rhs(t0 + h0, y1, sf, si, f1)
     for i in range(n):
         f1[i] -= f0[i]
     d2 = math.sqrt(_rms(f1, scale) / n) / h0
@@ -264,7 +264,8 @@ def _initial_step(sys, t0, y0, f0, t_bound, rtol, atol, work, wmat):
 
 @njit(cache=True)
 def integrate_kernel(
-    sys,
+    sf,
+    si,
     y0,
     t0,
     t1,
@@ -287,8 +288,8 @@ def integrate_kernel(
 
     Parameters
     ----------
-    sys : tuple
-        The compiled system (see :mod:`creepgroan.solvers._system`).
+    sf, si : ndarray
+        The packed system (see :mod:`creepgroan.solvers._system`).
     y0 : ndarray (n,)
     t0, t1 : float
     breaks : ndarray
@@ -325,14 +326,12 @@ def integrate_kernel(
     """
     n = y0.shape[0]
     ns = sample_t.shape[0]
-    work = np.empty(max(n, 4))
-    wmat = np.empty((max(n, 2), max(n, 2)))
     y = y0.copy()
     f = np.empty(n)
-    rhs(t0, y, sys, f, work, wmat)
+    rhs(t0, y, sf, si, f)
     nfev = 1
     jac = np.empty((n, n))
-    jacobian(t0, y, sys, jac)
+    jacobian(t0, y, sf, si, jac)
     njev = 1
     nlu = 0
     nrej = 0
@@ -385,7 +384,7 @@ def integrate_kernel(
     elif first_step > 0.0:
         h_abs = first_step
     else:
-        h_abs = _initial_step(sys, t0, y, f, t_bound, rtol, atol, work, wmat)
+        h_abs = _initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
         nfev += 1
     h_abs_old = -1.0
     err_old = -1.0
@@ -394,7 +393,7 @@ def integrate_kernel(
     status = 0
     steps = 0
     event = 0.0
-    v_old = sliding_velocity(t, y, sys) - event_level
+    v_old = sliding_velocity(t, y, sf, si) - event_level
     if abs(v_old) <= 1e-10 * abs(event_level):
         # Starting on the event surface (e.g. restarting at the last event): not armed yet.
         v_old = 0.0
@@ -446,14 +445,14 @@ def integrate_kernel(
                     nlu += 1
                     lu_valid = True
                 converged, n_iter, rate, ne = _newton(
-                    sys, t, y, h, z, w, fz, ytmp, scale, newton_tol,
-                    lu_r, piv_r, lu_c, piv_c, br, bc, dw, work, wmat, t_last, newton_maxiter,
+                    sf, si, t, y, h, z, w, fz, ytmp, scale, newton_tol,
+                    lu_r, piv_r, lu_c, piv_c, br, bc, dw, t_last, newton_maxiter,
                 )  # fmt: skip
                 nfev += ne
                 if not converged:
                     if current_jac:
                         break
-                    jacobian(t, y, sys, jac)
+                    jacobian(t, y, sf, si, jac)
                     njev += 1
                     current_jac = True
                     lu_valid = False
@@ -480,7 +479,7 @@ def integrate_kernel(
             if rejected and err_norm > 1.0 and fixed_step <= 0.0:
                 for j in range(n):
                     br[j] = y[j] + err[j]
-                rhs(t, br, sys, err, work, wmat)
+                rhs(t, br, sf, si, err)
                 nfev += 1
                 for j in range(n):
                     err[j] += ytmp[j]
@@ -517,10 +516,10 @@ def integrate_kernel(
                 factor = 1.0
             else:
                 lu_valid = False
-        rhs(t_new, y_new, sys, f_new, work, wmat)
+        rhs(t_new, y_new, sf, si, f_new)
         nfev += 1
         if recompute_jac:
-            jacobian(t_new, y_new, sys, jac)
+            jacobian(t_new, y_new, sf, si, jac)
             njev += 1
             current_jac = True
         else:
@@ -544,7 +543,7 @@ def integrate_kernel(
         steps += 1
 
         if event_direction != 0:
-            v_new = sliding_velocity(t, y, sys) - event_level
+            v_new = sliding_velocity(t, y, sf, si) - event_level
             if event_direction == 2:
                 crossed = v_old != 0.0 and v_new * v_old <= 0.0
             elif event_direction < 0:
@@ -564,7 +563,7 @@ def integrate_kernel(
                     if not (ta < tc < tb):
                         tc = 0.5 * (ta + tb)
                     dense_eval(tc, t_old, h_dense, y_old, q, ytmp)
-                    vc = sliding_velocity(tc, ytmp, sys) - event_level
+                    vc = sliding_velocity(tc, ytmp, sf, si) - event_level
                     if vc * vb > 0.0:
                         tb = tc
                         vb = vc

@@ -30,7 +30,7 @@ class CompiledSystem:
     normal_force : Schedule
         Normal force [N].
     packed : tuple
-        ``(A, b_F, b_a, c, r, kernel_id, params, speed_t, speed_v, force_t, force_v)``.
+        ``(sf, si)``: the flat data and layout arrays of :func:`creepgroan.solvers._system.pack`.
     """
 
     mechanics: LinearMechanics
@@ -49,14 +49,14 @@ class CompiledSystem:
     ) -> CompiledSystem:
         st, sv = speed.arrays()
         ft, fv = normal_force.arrays()
-        packed = (
-            np.ascontiguousarray(mechanics.state_matrix, dtype=float),
-            np.ascontiguousarray(mechanics.force_input, dtype=float),
-            np.ascontiguousarray(mechanics.acceleration_input, dtype=float),
-            np.ascontiguousarray(mechanics.velocity_output, dtype=float),
+        packed = _system.pack(
+            np.asarray(mechanics.state_matrix, dtype=float),
+            np.asarray(mechanics.force_input, dtype=float),
+            np.asarray(mechanics.acceleration_input, dtype=float),
+            np.asarray(mechanics.velocity_output, dtype=float),
             float(mechanics.radius),
             int(law.kernel_id),
-            np.ascontiguousarray(law.kernel_params(), dtype=float),
+            np.asarray(law.kernel_params(), dtype=float),
             st,
             sv,
             ft,
@@ -70,26 +70,27 @@ class CompiledSystem:
 
     def breaks(self, t0: float, t1: float) -> np.ndarray:
         """Schedule knots strictly inside ``(t0, t1)``: the inputs have kinks there."""
-        knots = np.union1d(self.packed[7], self.packed[9])
+        st, _, ft, _ = _system.unpack_schedules(*self.packed)
+        knots = np.union1d(st, ft)
         return np.ascontiguousarray(knots[(knots > t0) & (knots < t1)])
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``f(t, y)`` (for checks and tests; the kernels call the compiled one)."""
         y = np.ascontiguousarray(y, dtype=float)
         dy = np.empty_like(y)
-        _system.rhs(float(t), y, self.packed, dy, np.empty(4), np.empty((2, 2)))
+        _system.rhs(float(t), y, *self.packed, dy)
         return dy
 
     def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
         """Analytic ``df/dy`` at ``(t, y)``."""
         y = np.ascontiguousarray(y, dtype=float)
         jac = np.empty((y.size, y.size))
-        _system.jacobian(float(t), y, self.packed, jac)
+        _system.jacobian(float(t), y, *self.packed, jac)
         return jac
 
     def sliding_velocity(self, t: float, y: np.ndarray) -> float:
         return float(
-            _system.sliding_velocity(float(t), np.ascontiguousarray(y, float), self.packed)
+            _system.sliding_velocity(float(t), np.ascontiguousarray(y, float), *self.packed)
         )
 
     def typical_scales(self) -> np.ndarray:
@@ -225,7 +226,7 @@ def integrate(
     err = np.zeros(n)
     stats = np.zeros(8)
     status, k = integrate_kernel(
-        system.packed,
+        *system.packed,
         y0,
         float(t0),
         float(t1),

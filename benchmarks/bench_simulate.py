@@ -1,0 +1,274 @@
+"""Benchmark of the compiled Radau IIA integrator against scipy's Radau on plain Python.
+
+Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_simulate.py``
+
+Prints, from one run:
+
+1. the kernel's compile time, in a fresh interpreter with an empty temporary
+   ``NUMBA_CACHE_DIR``, then in a second fresh interpreter sharing that cache
+   (its import + first call must be fast: the compiled code is cached across
+   processes);
+2. the time of a 2 s idealized-brake simulation (Tables 4.1 + 4.3, pad mass
+   0.3 kg, bristle law, 9 bar <-> N = 2520 N, Omega0 = 0.2 rad/s, initial
+   stick) with the compiled integrator (best of 3, compile excluded), and with
+   ``scipy.integrate.solve_ivp(method="Radau")`` on a plain-Python right-hand
+   side written here from Eq. 3.43, with its analytic Jacobian also in plain
+   Python, at the same rtol (1e-6) and atol vector
+   (``rtol * CompiledSystem.typical_scales()``), both sampled on the same
+   20 kHz grid;
+3. the speed ratio (target >= 100x);
+4. the largest difference of the two torsion-angle trajectories on that grid,
+   relative to its peak-to-peak.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from creepgroan.friction import Bristle
+from creepgroan.models import BrakeModel, Operating, Pad, Shaft, TwoDof
+from creepgroan.simulation import compile_model, initial_state, simulate
+from creepgroan.solvers.smooth import integrate
+
+# Idealized brake rig, Tables 4.1 + 4.3 (pad mass 0.3 kg).
+I_D, K_THETA, D_THETA, R = 0.2025, 1.036e4, 2.0, 0.15
+M, K_X, D_X = 0.3, 9.87e6, 3e3
+MU_S, MU_D, V_S, ALPHA, SIGMA0, SIGMA1 = 0.334, 0.325, 0.025, 1.0, 3.97e8, 3.84e5
+N_FORCE = 2520.0  # N, 9 bar
+OMEGA0 = 0.2  # rad/s
+DURATION = 2.0  # s
+RTOL = 1e-6
+FS = 20_000.0  # Hz
+SCIPY_BUDGET_S = 90.0  # run solve_ivp on the full span only if its estimate fits
+
+COMPILE_PROBE = r"""
+import json, time
+t0 = time.perf_counter()
+import numpy as np
+from creepgroan.friction import Bristle
+from creepgroan.models import Pad, Schedule, Shaft, TwoDof
+from creepgroan.solvers.smooth import CompiledSystem, integrate
+t1 = time.perf_counter()
+cs = CompiledSystem.from_parts(
+    TwoDof(Shaft(0.2025, 1.036e4, 2.0, 0.15), Pad(0.3, 9.87e6, 3e3)).mechanics(),
+    Bristle(0.334, 0.325, 0.025, 1.0, 3.97e8, 3.84e5),
+    Schedule.constant(0.2),
+    Schedule.constant(2520.0),
+)
+y0 = np.array([0.0121, 8.5e-5, 0.2, 0.0, 2.1e-6])
+integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
+t2 = time.perf_counter()
+integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
+t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "first_call": t2 - t1, "second_call": t3 - t2}))
+"""
+
+
+def compile_times() -> tuple[dict, dict]:
+    """Import + first call in two fresh interpreters sharing one new, empty cache."""
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = []
+        for _ in range(2):
+            res = subprocess.run(
+                [sys.executable, "-c", COMPILE_PROBE],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            out.append(json.loads(res.stdout.strip().splitlines()[-1]))
+        n_files = sum(len(files) for _, _, files in os.walk(cache))
+    out[1]["cache_files"] = n_files
+    return out[0], out[1]
+
+
+# ---------------------------------------------------------------------------
+# Plain-Python model, thesis Eq. 3.43: Y = [dtheta, x, dtheta_dot, x_dot, z]
+# ---------------------------------------------------------------------------
+
+
+def rhs_343(t, y):
+    dth, x, dthd, xd, z = y
+    v = (OMEGA0 - dthd) * R - xd
+    av = abs(v)
+    g0 = (N_FORCE * MU_D + N_FORCE * (MU_S - MU_D) * math.exp(-((av / V_S) ** ALPHA))) / SIGMA0
+    phi = v - z / g0 * av
+    fr = SIGMA0 * z + SIGMA1 * phi
+    return np.array(
+        [
+            dthd,
+            xd,
+            (-D_THETA * dthd - K_THETA * dth + R * fr) / I_D,
+            (-D_X * xd - K_X * x + fr) / M,
+            phi,
+        ]
+    )
+
+
+def jac_343(t, y):
+    _dth, _x, dthd, xd, z = y
+    v = (OMEGA0 - dthd) * R - xd
+    av = abs(v)
+    sgn = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+    u = av / V_S
+    e = math.exp(-(u**ALPHA))
+    g0 = (N_FORCE * MU_D + N_FORCE * (MU_S - MU_D) * e) / SIGMA0
+    # d g0 / d|v|
+    dg0 = -N_FORCE * (MU_S - MU_D) * e * ALPHA * u ** (ALPHA - 1.0) / V_S / SIGMA0 if av else 0.0
+    dphi_dv = 1.0 - z * sgn / g0 + z * av * dg0 * sgn / (g0 * g0)
+    dphi_dz = -av / g0
+    df_dv = SIGMA1 * dphi_dv
+    df_dz = SIGMA0 + SIGMA1 * dphi_dz
+    # v depends on dtheta_dot (-R) and x_dot (-1)
+    return np.array(
+        [
+            [0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+            [
+                -K_THETA / I_D,
+                0.0,
+                (-D_THETA - R * R * df_dv) / I_D,
+                -R * df_dv / I_D,
+                R * df_dz / I_D,
+            ],
+            [0.0, -K_X / M, -R * df_dv / M, (-D_X - df_dv) / M, df_dz / M],
+            [0.0, 0.0, -R * dphi_dv, -dphi_dv, dphi_dz],
+        ]
+    )
+
+
+def main() -> None:
+    print("creepgroan benchmark: compiled Radau IIA vs scipy solve_ivp(Radau)")
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs\n")
+
+    # (1) compile time, across processes
+    cold, warm = compile_times()
+    print("(1) kernel compile time (fresh interpreters, one new NUMBA_CACHE_DIR)")
+    print(
+        f"    1st process, empty cache: import {cold['import']:.2f} s, "
+        f"first call (compile) {cold['first_call']:.2f} s, second call "
+        f"{cold['second_call'] * 1e3:.2f} ms"
+    )
+    print(
+        f"    2nd process, same cache:  import {warm['import']:.2f} s, "
+        f"first call (cache load) {warm['first_call']:.2f} s, second call "
+        f"{warm['second_call'] * 1e3:.2f} ms  ({warm['cache_files']} cache files)"
+    )
+    cached_ok = warm["first_call"] < 0.2 * cold["first_call"]
+    print(f"    cached across processes: {'yes' if cached_ok else 'NO'}\n")
+
+    # (2) the 2 s simulation
+    model = BrakeModel(
+        TwoDof(Shaft(I_D, K_THETA, D_THETA, R), Pad(M, K_X, D_X)),
+        Bristle(MU_S, MU_D, V_S, ALPHA, SIGMA0, SIGMA1),
+        Operating(speed=OMEGA0, normal_force=N_FORCE),
+    )
+    cs = compile_model(model)
+    y0 = initial_state(cs, "stick").state
+    atol = RTOL * cs.typical_scales()
+    grid = np.arange(round(DURATION * FS) + 1) / FS
+    # The plain-Python model is the package's model (sticking and sliding both ways).
+    for kick in (0.0, 0.3, -0.05):
+        y = y0 + np.array([0.0, 0.0, kick, 0.01 * kick, 0.0])
+        assert np.allclose(rhs_343(0.0, y), cs.rhs(0.0, y), rtol=1e-12, atol=1e-12)
+        assert np.allclose(jac_343(0.0, y), cs.jacobian(0.0, y), rtol=1e-12, atol=1e-9)
+
+    integrate(cs, y0, 0.0, 1e-3, rtol=RTOL, atol=atol)  # compile (or load) outside the timing
+    simulate(model, 1e-3, rtol=RTOL)
+    best = math.inf
+    seg = None
+    for _ in range(3):
+        t0 = time.perf_counter()
+        seg = integrate(cs, y0, 0.0, DURATION, grid, rtol=RTOL, atol=atol)
+        best = min(best, time.perf_counter() - t0)
+    assert seg is not None and seg.status == 0, seg
+    best_sim = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate(model, DURATION, rtol=RTOL)
+        best_sim = min(best_sim, time.perf_counter() - t0)
+    print(
+        f"(2) {DURATION:g} s idealized-brake simulation, N = {N_FORCE:g} N (9 bar), "
+        f"Omega0 = {OMEGA0} rad/s, rtol = {RTOL:g}, atol = rtol * typical_scales()"
+    )
+    print(
+        f"    compiled integrate():   {best * 1e3:8.1f} ms (best of 3; {seg.stats['steps']} steps, "
+        f"{seg.stats['rejected']} rejected, nfev {seg.stats['nfev']}, njev {seg.stats['njev']})"
+    )
+    print(f"    simulate() incl. dataset: {best_sim * 1e3:6.1f} ms (best of 3)")
+
+    # scipy: probe a short span, then the full span if it fits the budget
+    probe = 0.25
+    t0 = time.perf_counter()
+    solve_ivp(rhs_343, (0.0, probe), y0, method="Radau", rtol=RTOL, atol=atol, jac=jac_343)
+    est = (time.perf_counter() - t0) * DURATION / probe
+    if est <= SCIPY_BUDGET_S:
+        t0 = time.perf_counter()
+        sol = solve_ivp(
+            rhs_343,
+            (0.0, DURATION),
+            y0,
+            method="Radau",
+            rtol=RTOL,
+            atol=atol,
+            jac=jac_343,
+            t_eval=grid,
+        )
+        t_scipy = time.perf_counter() - t0
+        span_note = f"full {DURATION:g} s span, 1 run"
+        compared = grid
+    else:
+        span = probe
+        sol = solve_ivp(
+            rhs_343,
+            (0.0, span),
+            y0,
+            method="Radau",
+            rtol=RTOL,
+            atol=atol,
+            jac=jac_343,
+            t_eval=grid[grid <= span],
+        )
+        t_scipy = est
+        span_note = f"timed on {span:g} s and scaled x{DURATION / span:g}"
+        compared = grid[grid <= span]
+    assert sol.status == 0, sol.message
+    print(
+        f"    scipy solve_ivp(Radau): {t_scipy * 1e3:8.1f} ms ({span_note}; "
+        f"{sol.t.size and len(sol.t)} samples, nfev {sol.nfev}, njev {sol.njev}, nlu {sol.nlu})"
+    )
+
+    # (3) ratio
+    ratio = t_scipy / best
+    print(
+        f"(3) speed ratio scipy / compiled: {ratio:.0f}x (target >= 100x: "
+        f"{'met' if ratio >= 100 else 'NOT met'})"
+    )
+
+    # (4) trajectories
+    ours = seg.samples[: compared.size, 0]
+    theirs = sol.y[0]
+    p2p = float(np.ptp(ours))
+    diff = float(np.max(np.abs(ours - theirs)))
+    k = int(np.argmax(np.abs(ours - theirs)))
+    print(
+        f"(4) torsion angle on the {FS / 1e3:g} kHz grid: max |difference| = {diff:.3e} rad "
+        f"= {diff / p2p:.2e} of its peak-to-peak {p2p:.4e} rad (at t = {compared[k]:.5f} s)"
+    )
+    first = compared <= 0.25
+    d1 = float(np.max(np.abs(ours[first] - theirs[first])))
+    print(f"    over the first 0.25 s alone: {d1 / p2p:.2e} of peak-to-peak")
+
+
+if __name__ == "__main__":
+    main()
