@@ -80,7 +80,7 @@ def unpack_schedules(sf, si):
     return st, sv, ft, fv
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def schedule_value(t, sf, off_t, off_v, n):
     """Value and slope of a piecewise-linear schedule held constant outside its knots."""
     if n == 1 or t <= sf[off_t]:
@@ -100,7 +100,7 @@ def schedule_value(t, sf, off_t, off_v, n):
     return sf[off_v + lo] + slope * (t - t0), slope
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
     """``mu(|v|)`` and its derivative with respect to ``|v|``."""
     u = v_abs / v_s
@@ -114,7 +114,7 @@ def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
     return mu, dmu
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def inputs(t, sf, si):
     """Motor speed, its rate, and normal force at time ``t``."""
     speed, accel = schedule_value(t, sf, si[OFF_ST], si[OFF_SV], si[N_ST])
@@ -122,7 +122,7 @@ def inputs(t, sf, si):
     return speed, accel, force
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _velocity(t, y, sf, si):
     speed, accel, force = inputs(t, sf, si)
     oc = si[OFF_C]
@@ -132,13 +132,13 @@ def _velocity(t, y, sf, si):
     return v, accel, force
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sliding_velocity(t, y, sf, si):
     v, _, _ = _velocity(t, y, sf, si)
     return v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _friction_rates(law, sf, op, y, nm, v, normal_force, dy):
     """Friction force; writes the internal-state rates into ``dy[nm:]``."""
     va = abs(v)
@@ -172,8 +172,7 @@ def _friction_rates(law, sf, op, y, nm, v, normal_force, dy):
     return 0.0
 
 
-@njit(cache=True)
-def rhs(t, y, sf, si, dy):
+def _rhs(t, y, sf, si, dy):
     """``dy = f(t, y)``; returns the friction force."""
     nm = si[NM]
     v, accel, force = _velocity(t, y, sf, si)
@@ -190,7 +189,14 @@ def rhs(t, y, sf, si, dy):
     return f
 
 
-@njit(cache=True)
+#: ``rhs(t, y, sf, si, dy)``: the right-hand side, a compiled function of its own.
+rhs = njit(cache=True, error_model="numpy")(_rhs)
+#: The same, inlined into its callers' IR: the integrator's inner loops call this one,
+#: which spares each call the reference counting of its array arguments.
+rhs_inline = njit(cache=True, inline="always", error_model="numpy")(_rhs)
+
+
+@njit(cache=True, error_model="numpy")
 def friction_derivatives(law, sf, op, z, v, normal_force, dF_dz, dh_dz, dh_dv):
     """``dF/dv`` (returned), ``dF/dz``, ``dh/dz`` and ``dh/dv`` of the friction law."""
     sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
@@ -234,8 +240,7 @@ def friction_derivatives(law, sf, op, z, v, normal_force, dF_dz, dh_dz, dh_dv):
     return 0.0
 
 
-@njit(cache=True)
-def jacobian(t, y, sf, si, jac_out):
+def _jacobian(t, y, sf, si, jac_out):
     """Analytic Jacobian ``df/dy`` into ``jac_out`` (n, n)."""
     nm = si[NM]
     n = y.shape[0]
@@ -261,7 +266,11 @@ def jacobian(t, y, sf, si, jac_out):
             jac_out[nm + m, nm + q] = dh_dz[m, q]
 
 
-@njit(cache=True)
+#: ``jacobian(t, y, sf, si, jac_out)``: the analytic ``df/dy``.
+jacobian = njit(cache=True, error_model="numpy")(_jacobian)
+
+
+@njit(cache=True, error_model="numpy")
 def outputs(ts, ys, sf, si, friction_out, velocity_out, speed_out, force_out, accel_out):
     """Friction force, sliding velocity, inputs and ``dx/dt`` at sample rows."""
     n = ys.shape[1]
@@ -277,7 +286,7 @@ def outputs(ts, ys, sf, si, friction_out, velocity_out, speed_out, force_out, ac
             accel_out[k, i] = dy[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def jacobians_at(sf, si, speeds, forces, states, out):
     """Jacobians at ``states[k]`` with constant inputs ``speeds[k]``, ``forces[k]``.
 

@@ -40,7 +40,7 @@ CYCLE_FIELDS = (
 N_FIELDS = len(CYCLE_FIELDS)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stick_slip_cycle(
     sf,
     si,

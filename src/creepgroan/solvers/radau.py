@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from creepgroan.solvers._system import jacobian, rhs, sliding_velocity
+from creepgroan.solvers._system import jacobian, rhs_inline, sliding_velocity
 
 S6 = 6.0**0.5
 C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
@@ -66,7 +66,7 @@ STATUS_MESSAGES = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_factor(a, piv):
     """In-place LU factorisation with partial pivoting; returns False if singular."""
     n = a.shape[0]
@@ -95,7 +95,7 @@ def lu_factor(a, piv):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def lu_solve(lu, piv, b):
     """Solve ``A x = b`` in place of ``b`` from :func:`lu_factor`'s output."""
     n = lu.shape[0]
@@ -117,7 +117,7 @@ def lu_solve(lu, piv, b):
         b[i] = acc / lu[i, i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _rms(x, scale):
     acc = 0.0
     for i in range(x.shape[0]):
@@ -126,7 +126,7 @@ def _rms(x, scale):
     return acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def dense_eval(tau, t_old, h, y_old, q, out):
     """Collocation polynomial of the last step at time ``tau`` (may extrapolate)."""
     x = (tau - t_old) / h
@@ -136,7 +136,7 @@ def dense_eval(tau, t_old, h, y_old, q, out):
         out[i] = y_old[i] + q[i, 0] * x + q[i, 1] * x2 + q[i, 2] * x3
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _predict_factor(h_abs, h_abs_old, err, err_old):
     if err == 0.0:
         return MAX_FACTOR
@@ -147,7 +147,7 @@ def _predict_factor(h_abs, h_abs_old, err, err_old):
     return min(1.0, multiplier) * err**-0.25
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def _newton(
     sf, si, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw,
     t_last, maxiter,
@@ -177,7 +177,7 @@ def _newton(
         for i in range(3):
             for j in range(n):
                 ytmp[j] = y[j] + z[i, j]
-            rhs(t + h * C[i] if i < 2 else t_last, ytmp, sf, si, fz[i])
+            rhs_inline(t + h * C[i] if i < 2 else t_last, ytmp, sf, si, fz[i])
             nfev += 1
             for j in range(n):
                 if not math.isfinite(fz[i, j]):
@@ -218,7 +218,7 @@ def _newton(
     return converged, k + 1, rate, nfev
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
     n = jac.shape[0]
     mr = MU_REAL / h
@@ -234,7 +234,7 @@ def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
     return ok_r and ok_c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
     n = y0.shape[0]
     scale = np.empty(n)
@@ -251,7 +251,7 @@ def _initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
     for i in range(n):
         y1[i] = y0[i] + h0 * f0[i]
     f1 = np.empty(n)
-    rhs(t0 + h0, y1, sf, si, f1)
+    rhs_inline(t0 + h0, y1, sf, si, f1)
     for i in range(n):
         f1[i] -= f0[i]
     d2 = math.sqrt(_rms(f1, scale) / n) / h0
@@ -262,7 +262,7 @@ def _initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
     return min(100.0 * h0, h1, t_bound - t0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def integrate_kernel(
     sf,
     si,
@@ -328,7 +328,7 @@ def integrate_kernel(
     ns = sample_t.shape[0]
     y = y0.copy()
     f = np.empty(n)
-    rhs(t0, y, sf, si, f)
+    rhs_inline(t0, y, sf, si, f)
     nfev = 1
     jac = np.empty((n, n))
     jacobian(t0, y, sf, si, jac)
@@ -479,7 +479,7 @@ def integrate_kernel(
             if rejected and err_norm > 1.0 and fixed_step <= 0.0:
                 for j in range(n):
                     br[j] = y[j] + err[j]
-                rhs(t, br, sf, si, err)
+                rhs_inline(t, br, sf, si, err)
                 nfev += 1
                 for j in range(n):
                     err[j] += ytmp[j]
@@ -516,7 +516,7 @@ def integrate_kernel(
                 factor = 1.0
             else:
                 lu_valid = False
-        rhs(t_new, y_new, sf, si, f_new)
+        rhs_inline(t_new, y_new, sf, si, f_new)
         nfev += 1
         if recompute_jac:
             jacobian(t_new, y_new, sf, si, jac)
