@@ -199,9 +199,3 @@ def test_map_bad_input(args, where, capsys):
     assert main(["map", "idealized-brake", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"error: {where}")
-
-
-def test_map_refuses_set_valued_friction(capsys):
-    code = main(["map", "idealized-brake-coulomb", "--speed", "0.1:0.5:3", "--pressure", "1:2:3"])
-    assert code == 2
-    assert "smooth friction law" in capsys.readouterr().err

@@ -175,7 +175,12 @@ def simulate(
 
 
 def _run_smooth(system, y0, times, duration, rtol, atol, progress):
-    n_chunks = 1 if progress is None else max(1, min(50, int(np.ceil(duration / 0.1))))
+    # Chunks of at most 1 s keep each kernel call's step budget independent of the
+    # duration; with a progress callback, finer chunks (at most 50) report progress.
+    n_chunks = int(np.ceil(duration / 1.0))
+    if progress is not None:
+        n_chunks = max(n_chunks, min(50, int(np.ceil(duration / 0.1))))
+    n_chunks = max(n_chunks, 1)
     edges = np.linspace(0.0, duration, n_chunks + 1)
     states = np.empty((times.size, system.n_states))
     y = y0

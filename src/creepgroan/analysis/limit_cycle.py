@@ -136,14 +136,11 @@ def find_stick_slip_cycle(
 ) -> StickSlipCycle:
     """Search the stick-slip limit cycle from the ``initial`` state (Eq. 4.3 analogue).
 
-    Smooth laws only (bristle, Dahl, Prandtl-Tomlinson); a set-valued law's
-    cycle comes from the switch method.
+    Smooth laws (bristle, Dahl, Prandtl-Tomlinson) by the compiled Poincare
+    search; set-valued laws (Coulomb, Stribeck) by the switch method, whose
+    slip-to-stick events are the returns.
     """
     settings = settings or CycleSettings()
-    if model.friction.set_valued:
-        raise ParameterError(
-            "friction", "the cycle search runs on smooth laws; Coulomb cycles use the switch method"
-        )
     if speed is not None or pressure is not None or normal_force is not None:
         model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
     return cycle_on_system(compile_model(model), model.structure.shaft, initial, settings)
@@ -154,6 +151,8 @@ def cycle_on_system(
 ) -> StickSlipCycle:
     """:func:`find_stick_slip_cycle` on an already compiled system (maps call this)."""
     settings = settings or CycleSettings()
+    if system.law.set_valued:
+        return _switch_cycle(system, shaft, initial, settings)
     w = float(system.speed(0.0))
     force = float(system.normal_force(0.0))
     if w <= 0:
@@ -197,6 +196,90 @@ def cycle_on_system(
         simulated_time=float(res["t_end"]),
         status=int(res["status"]),
     )
+
+
+def _switch_cycle(system, shaft, initial: str, settings: CycleSettings) -> StickSlipCycle:
+    """Stick-slip cycle of a set-valued law: returns are the slip-to-stick events."""
+    from creepgroan.solvers.switch import solve_switch
+
+    w = float(system.speed(0.0))
+    force = float(system.normal_force(0.0))
+    if w <= 0:
+        raise ParameterError("speed", f"the cycle search needs a motor speed > 0, got {w}")
+    init = initial_state(system, initial)
+    window = _cycle_window(shaft, system.law, w, force)
+    t_n = 2 * np.pi / shaft.natural_frequency
+    ns = int(np.clip(settings.samples_per_period * window / t_n, 64, 200_000))
+    scales = system.typical_scales()[: system.mechanics.n_states]
+    y, stick, t = init.state, init.stick, 0.0
+    entries: list[tuple[float, np.ndarray]] = []
+    chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    d_prev = -1.0
+    exists = converged = False
+    for _ in range(settings.max_cycles + 1):
+        times = np.linspace(t, t + window, ns + 1)[1:]
+        res = solve_switch(
+            system.mechanics, system.law, system.speed, system.normal_force,
+            y, stick, t, t + window, times, rtol=settings.rtol,
+        )  # fmt: skip
+        chunks = [*chunks[-1:], (res.times, res.states, res.stick)]
+        new = [(e.time, e.state) for e in res.events if e.kind == "stick"]
+        entries.extend(new)
+        y, stick, t = res.final_state, res.final_stick, res.final_time
+        if not new and not stick:
+            exists = False  # no return to stick within a period bound: stick-slip ended
+            break
+        done = False
+        for k in range(len(entries) - len(new), len(entries)):
+            if k < 1:
+                continue
+            d = float(np.max(np.abs(entries[k][1] - entries[k - 1][1]) / scales))
+            if d_prev >= 0 and k >= settings.min_cycles:
+                rho = d / d_prev if d_prev > 0 else 0.0
+                remaining = d * rho / (1 - rho) if rho < 1 else np.inf
+                if d < settings.tol and remaining < settings.tol:
+                    exists = converged = done = True
+                    break
+            d_prev = d
+        if done:
+            break
+        if len(entries) > settings.max_cycles:
+            exists = True  # stick-slip persisted without settling
+            break
+    nan = float("nan")
+    if not exists or len(entries) < 2:
+        return StickSlipCycle(False, False, len(entries), nan, nan, nan, 0.0, (nan, nan), t, 0)
+    t_a, t_b = entries[-2][0], entries[-1][0]
+    ts = np.concatenate([c[0] for c in chunks])
+    ys = np.concatenate([c[1] for c in chunks])
+    st = np.concatenate([c[2] for c in chunks])
+    sel = (ts >= t_a) & (ts <= t_b)
+    m = system.mechanics.n_positions
+    fr = _cycle_friction(system, ts[sel], ys[sel], st[sel])
+    return StickSlipCycle(
+        exists=True,
+        converged=converged,
+        n_cycles=len(entries),
+        amplitude=float(np.ptp(ys[sel, 0])),
+        rate_amplitude=float(np.ptp(ys[sel, m])),
+        period=t_b - t_a,
+        stick_fraction=float(np.mean(st[sel])),
+        friction_range=(float(fr.min()), float(fr.max())),
+        simulated_time=t,
+        status=0,
+    )
+
+
+def _cycle_friction(system, times, states, stick) -> np.ndarray:
+    """Friction force over a stretch of a switch-method run (constraint force in stick)."""
+    mech = system.mechanics
+    c = mech.velocity_output
+    # In stick dv/dt = 0: c.(A x + b_F F + b_a dOmega) + r dOmega = 0 (constant inputs here).
+    f_stick = -(states @ (mech.state_matrix.T @ c)) / (c @ mech.force_input)
+    slip = np.asarray(system.law.steady_friction(
+        states @ c + mech.radius * system.speed(times), system.normal_force(times)
+    ))  # fmt: skip
+    return np.where(stick, f_stick, slip)
 
 
 def region_of(unstable: bool, cycle_exists: bool) -> int:

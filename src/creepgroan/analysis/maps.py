@@ -480,7 +480,9 @@ def creep_groan_map(
     Parameters
     ----------
     model : BrakeModel
-        A smooth-law model (bristle, Dahl, ...); its operating point is ignored.
+        Its operating point is ignored. Set-valued laws (Coulomb) give the
+        thesis' two Coulomb regions (Fig. 3.4): steady sliding with a constant
+        kinetic coefficient is always stable, so only I and II occur.
     grid : MapGrid
     options : MapOptions, optional
     workers : int, optional
@@ -499,12 +501,6 @@ def creep_groan_map(
         dims ``speed`` [rad/s] and ``pressure`` [bar] or ``normal_force`` [N].
     """
     options = options or MapOptions()
-    if model.friction.set_valued:
-        raise ParameterError(
-            "model.friction",
-            f"the map needs a smooth friction law (bristle, dahl, ...), got {model.friction.name!r}"
-            "; Coulomb maps: creepgroan.analysis.coulomb_map",
-        )
     if grid.load_kind == "pressure" and model.pressure_area is None:
         raise ParameterError("brake.pressure_area", "a map over pressure needs the pressure area")
     workers = workers or os.cpu_count() or 1

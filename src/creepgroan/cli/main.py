@@ -18,9 +18,11 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 
 #: Subcommand name -> module (under creepgroan.cli) that defines it.
 COMMANDS: dict[str, str] = {
+    "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
     "map": "creepgroan.cli.map",
     "presets": "creepgroan.cli.presets",
+    "ramp": "creepgroan.cli.ramp",
     "simulate": "creepgroan.cli.simulate",
     "stability": "creepgroan.cli.stability",
 }

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-import tempfile
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -27,12 +27,6 @@ def check_writable(path: str | Path, where: str = "out") -> Path:
     return path
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def _encodable(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy()
     for name, var in ds.variables.items():
@@ -54,11 +48,11 @@ def _encodable(ds: xr.Dataset) -> xr.Dataset:
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write ``ds`` to ``path`` atomically: a reader never sees a half-written file."""
     path = check_writable(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent or ".")
-    os.close(fd)
+    # A fresh name beside the target, created with the usual permissions (umask applies).
+    tmp = str(path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
         _encodable(ds).to_netcdf(tmp, engine=ENGINE)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a result is not
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
