@@ -6,6 +6,8 @@ The public API; everything else lives in the subpackages (``friction``,
 
 from importlib.metadata import PackageNotFoundError, version
 
+from creepgroan.analysis.limit_cycle import classify, find_stick_slip_cycle
+from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
 from creepgroan.analysis.stability import Stability, calibrate_pressure_area, stability
 from creepgroan.errors import (
     CreepgroanError,
@@ -28,6 +30,8 @@ __all__ = [
     "INITIAL_STATES",
     "BrakeModel",
     "CreepgroanError",
+    "MapGrid",
+    "MapOptions",
     "Operating",
     "ParameterError",
     "Schedule",
@@ -36,7 +40,10 @@ __all__ = [
     "SuspiciousParameterWarning",
     "__version__",
     "calibrate_pressure_area",
+    "classify",
+    "creep_groan_map",
     "dump_model",
+    "find_stick_slip_cycle",
     "initial_state",
     "list_presets",
     "load_model",
