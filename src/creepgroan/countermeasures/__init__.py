@@ -1,0 +1,1 @@
+"""Countermeasures against creep groan: dither, damping, drive manoeuvres, ABS."""

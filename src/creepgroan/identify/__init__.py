@@ -1,0 +1,1 @@
+"""Identification from measurements: friction laws, FRF fitting, experimental maps, observer."""
