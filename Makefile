@@ -5,6 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 export MPLBACKEND ?= Agg
+# The matrices here are tiny and the work is spread over processes: BLAS threads only contend.
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: demo test lint format bench gallery clean
 

@@ -20,6 +20,7 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 COMMANDS: dict[str, str] = {
     "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
+    "fit-frf": "creepgroan.cli.fit_frf",
     "map": "creepgroan.cli.map",
     "presets": "creepgroan.cli.presets",
     "ramp": "creepgroan.cli.ramp",

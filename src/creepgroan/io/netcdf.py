@@ -21,7 +21,7 @@ def check_writable(path: str | Path, where: str = "out") -> Path:
     if not parent.is_dir():
         raise ParameterError(where, f"directory {str(parent)!r} does not exist")
     if path.is_dir():
-        raise ParameterError(where, f"{str(path)!r} is a directory; give a file name ending in .nc")
+        raise ParameterError(where, f"{str(path)!r} is a directory; give a file name")
     if not os.access(parent, os.W_OK):
         raise ParameterError(where, f"directory {str(parent)!r} is not writable")
     return path
