@@ -21,6 +21,7 @@ COMMANDS: dict[str, str] = {
     "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
     "fit-frf": "creepgroan.cli.fit_frf",
+    "manoeuvre": "creepgroan.cli.manoeuvre",
     "map": "creepgroan.cli.map",
     "presets": "creepgroan.cli.presets",
     "ramp": "creepgroan.cli.ramp",

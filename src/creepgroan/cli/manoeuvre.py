@@ -1,0 +1,163 @@
+"""``creepgroan manoeuvre``: a drive manoeuvre through the map of creep groan (thesis 6.3).
+
+Reads a TOML manoeuvre file (:mod:`creepgroan.countermeasures.manoeuvre_file`), computes
+(or reads, ``--map``) the map of creep groan of its brake, runs the manoeuvre both ways —
+the path on the map with region-II memory and the coupled simulation of vehicle and brake —
+and, with an ABS, also without it. Prints one line per case with both groan times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from creepgroan.errors import ParameterError
+
+#: Model parameters a map read with ``--map`` must share with the manoeuvre's brake.
+_MAP_KEYS = ("shaft.", "pad.", "friction.", "brake.pressure_area", "structure", "friction_law")
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "manoeuvre",
+        help="drive-off, stopping, cadence braking, ABS: creep groan along a manoeuvre",
+        description=(
+            "Run the manoeuvre of FILE.toml (vehicle, brake, pedal pressure, optional ABS): "
+            "the time in creep groan from the map with region-II memory and from the fully "
+            "coupled simulation of vehicle and brake; with an ABS also without it."
+        ),
+    )
+    p.add_argument("file", metavar="FILE.toml", help="manoeuvre file (docs/manoeuvres.md)")
+    p.add_argument("--out", metavar="FILE.nc", help="write the results as NetCDF")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the manoeuvre on the map")
+    p.add_argument(
+        "--map",
+        metavar="MAP.nc",
+        help="use this map of creep groan (from `creepgroan map --out`) instead of computing one",
+    )
+    p.add_argument("--workers", metavar="K", help="worker processes for the map (all cores)")
+    p.set_defaults(run=run)
+    return p
+
+
+def _check_map(groan_map, model, path: str) -> None:
+    from creepgroan.simulation import model_attributes
+
+    if "region" not in groan_map or "pressure" not in groan_map["region"].dims:
+        raise ParameterError("--map", f"{path!r} is not a map of creep groan over pressure [bar]")
+    mine = model_attributes(model)
+    for key, value in mine.items():
+        if not key.startswith(_MAP_KEYS):
+            continue
+        theirs = groan_map.attrs.get(key)
+        if theirs is None:
+            raise ParameterError(
+                "--map", f"{path!r} does not record {key}; compute the map with creepgroan map"
+            )
+        same = (
+            theirs == value
+            if isinstance(value, str)
+            else abs(float(theirs) - float(value)) <= 1e-9 * max(1.0, abs(float(value)))
+        )
+        if not same:
+            raise ParameterError(
+                "--map",
+                f"{path!r} is the map of another brake: {key} = {theirs} there, {value} in the "
+                "manoeuvre file",
+            )
+
+
+def run(args) -> int:
+    from creepgroan.cli._common import number
+    from creepgroan.countermeasures.manoeuvre_file import load_manoeuvre
+    from creepgroan.countermeasures.vehicle import default_map_grid, run_manoeuvre
+    from creepgroan.io.netcdf import check_writable, read_netcdf, write_netcdf
+
+    workers = None
+    if args.workers is not None:
+        workers = int(number("--workers", args.workers, positive=True))
+    if args.out:
+        check_writable(args.out, "--out")
+    if args.plot:
+        check_writable(args.plot, "--plot")
+    spec = load_manoeuvre(args.file)
+    man = spec.manoeuvre
+    if args.map:
+        groan_map = read_netcdf(args.map)
+        _check_map(groan_map, man.model, args.map)
+    else:
+        from creepgroan.analysis.maps import creep_groan_map
+
+        grid = spec.map_grid or default_map_grid(man)
+        groan_map = creep_groan_map(man.model, grid, workers=workers)
+    bar = _Progress()
+    try:
+        ds = run_manoeuvre(
+            man, groan_map, spec.settings, compare_abs=spec.compare_abs, progress=bar
+        )
+    finally:
+        bar.close()
+    ds.attrs["manoeuvre_file"] = spec.text
+    ds.attrs["manoeuvre_title"] = spec.title
+    if args.out:
+        write_netcdf(ds, args.out)
+    if args.plot:
+        from creepgroan.plot.manoeuvres import save_manoeuvre_plot
+
+        save_manoeuvre_plot(ds, args.plot)
+    for line in summary_lines(ds):
+        print(line)
+    return 0
+
+
+def summary_lines(ds) -> list[str]:
+    """One line per case: both groan times, their difference against the tolerance, bursts."""
+    out = []
+    name = ds.attrs.get("manoeuvre_name", "") or "manoeuvre"
+    for case in ds["case"].values:
+        sel = ds.sel(case=case)
+        t_map = float(sel["groan_time_map"])
+        t_sim = float(sel["groan_time_coupled"])
+        tol = float(sel["groan_time_tolerance"])
+        verdict = "agree" if bool(sel["groan_times_agree"]) else "differ"
+        label = name if str(case) == "manoeuvre" else f"{name} {str(case).replace('_', ' ')}"
+        line = (
+            f"{label}: groan {t_map:.2f} s (map, region-II memory), {t_sim:.2f} s (coupled); "
+            f"difference {t_sim - t_map:+.2f} s, tolerance {tol:.2f} s: {verdict}; "
+            f"bursts {int(sel['groan_bursts'])} (longest {float(sel['longest_burst']):.2f} s); "
+            f"pad acceleration peak {float(sel['pad_acceleration_peak']):.3g} m/s^2"
+        )
+        frac = float(sel["path_outside_map_fraction"])
+        if frac > 0:
+            line += f"; {100 * frac:.0f} % of the path outside the map"
+        out.append(line)
+    return out
+
+
+class _Progress:
+    """tqdm on stderr fed with the fraction done."""
+
+    def __init__(self) -> None:
+        self._bar = None
+        self._done = 0
+
+    def __call__(self, fraction: float) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=1000,
+                desc="manoeuvre",
+                unit="‰",
+                file=sys.stderr,
+                leave=False,
+                disable=None if os.environ.get("CI") is None else True,
+            )
+        n = int(fraction * 1000)
+        self._bar.update(max(n - self._done, 0))
+        self._done = max(n, self._done)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
