@@ -20,9 +20,11 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 COMMANDS: dict[str, str] = {
     "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
+    "detect": "creepgroan.cli.detect",
     "fit-frf": "creepgroan.cli.fit_frf",
     "manoeuvre": "creepgroan.cli.manoeuvre",
     "map": "creepgroan.cli.map",
+    "map-experimental": "creepgroan.cli.map_experimental",
     "presets": "creepgroan.cli.presets",
     "ramp": "creepgroan.cli.ramp",
     "simulate": "creepgroan.cli.simulate",

@@ -1,0 +1,130 @@
+"""``creepgroan detect``: stick/slip phases and creep-groan events of a measured record.
+
+Registered in ``creepgroan.cli.main.COMMANDS`` as ``"detect": "creepgroan.cli.detect"``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from creepgroan.cli._common import number
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "detect",
+        help="find stick/slip phases and creep-groan events in a measurement file",
+        description=(
+            "Read a measurement (CSV 'name [unit]' columns, HDF5, NI TDMS, UFF 58/58b time "
+            "series or NetCDF), segment it into stick and slip phases from the torsion rate "
+            "(measured, or derived from the angle by a zero-phase filtered derivative) and the "
+            "motor speed, and print every creep-groan event: start, end, dominant frequency, "
+            "amplitude, stick fraction, and the pad-acceleration impulses at stick->slip and "
+            "slip->stick. With --model (or --radius) and a pad acceleration channel the "
+            "criterion is the sliding velocity. See docs/measurements.md."
+        ),
+    )
+    p.add_argument("file", metavar="FILE", help="measurement file (.csv .h5 .tdms .uff .nc)")
+    p.add_argument(
+        "--channels", metavar="MAP.toml", help="channel map: file channels -> quantities"
+    )
+    p.add_argument("--format", help="file format if the suffix does not tell (csv, hdf5, ...)")
+    p.add_argument(
+        "--speed", metavar="W", help="motor speed [rad/s] if the file has no speed channel"
+    )
+    p.add_argument(
+        "--model",
+        metavar="MODEL",
+        help="preset or model file: its friction radius enables the sliding-velocity criterion",
+    )
+    p.add_argument("--radius", metavar="R", help="friction radius [m] (instead of --model)")
+    p.add_argument(
+        "--k", metavar="K", default="4", help="stick threshold in noise standard deviations (4)"
+    )
+    p.add_argument(
+        "--cutoff", metavar="HZ", default="500", help="low-pass of the torsion rate [Hz] (500)"
+    )
+    p.add_argument(
+        "--rate",
+        choices=("auto", "measured", "derived"),
+        default="auto",
+        help="use the measured torsion rate or derive it from the angle (auto: measured if any)",
+    )
+    p.add_argument("--plot", metavar="FILE.png", help="write the event picture")
+    p.add_argument("--out", metavar="FILE.nc", help="write the record with the detection (NetCDF)")
+    p.set_defaults(run=run)
+    return p
+
+
+def check_plot_path(path: str) -> Path:
+    from creepgroan.errors import ParameterError
+    from creepgroan.io.netcdf import check_writable
+
+    out = check_writable(path, "--plot")
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ParameterError("--plot", f"expected a .png (or .pdf, .svg) file name, got {path!r}")
+    return out
+
+
+def render(fig, path: Path) -> str:
+    """Save ``fig`` to a temporary file beside ``path``; the caller renames it at the end."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=150, format=path.suffix.lstrip(".").lower())
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return tmp
+
+
+def run(args) -> int:
+    from creepgroan.errors import ParameterError
+    from creepgroan.io.measurements import read_measurement
+    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.signals.events import detect
+
+    speed = number("--speed", args.speed) if args.speed is not None else None
+    radius = number("--radius", args.radius, positive=True) if args.radius is not None else None
+    if radius is not None and args.model is not None:
+        raise ParameterError("--radius", "give --model or --radius, not both")
+    k = number("--k", args.k, positive=True)
+    cutoff = number("--cutoff", args.cutoff, positive=True)
+    if args.out:
+        check_writable(args.out, "--out")
+    if args.plot:
+        check_plot_path(args.plot)
+    if args.model is not None:
+        from creepgroan.io.presets import resolve_model
+
+        radius = float(resolve_model(args.model, []).structure.shaft.radius)
+    ds = read_measurement(args.file, args.channels, format=args.format)
+    fs = float(ds.attrs["sample_rate"])
+    if cutoff >= 0.45 * fs:
+        raise ParameterError(
+            "--cutoff", f"{cutoff:g} Hz must lie below 0.45 x the sample rate ({0.45 * fs:g} Hz)"
+        )
+    detection = detect(ds, speed=speed, radius=radius, k=k, cutoff=cutoff, rate=args.rate)
+    tmp_png = None
+    try:
+        if args.plot:
+            from creepgroan.plot.measurements import plot_events
+
+            tmp_png = render(plot_events(ds, detection), Path(args.plot))
+        if args.out:
+            write_netcdf(detection.to_dataset(ds), args.out)
+        if tmp_png is not None:
+            os.replace(tmp_png, args.plot)
+            tmp_png = None
+    finally:
+        if tmp_png is not None and os.path.exists(tmp_png):
+            os.unlink(tmp_png)
+    for line in detection.lines():
+        print(line)
+    return 0

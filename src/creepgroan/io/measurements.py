@@ -1,0 +1,863 @@
+"""Reading test-rig measurements into one container: an xarray Dataset on ``time``.
+
+Formats (chosen by the file's suffix, or ``format=``):
+
+* ``csv`` (``.csv``, ``.txt``): one header row, each column ``name [unit]`` (e.g.
+  ``time [s],torsion_angle [rad],pad_acceleration [m/s^2],pressure [bar],speed [rad/s]``);
+  comma, semicolon or tab separated; lines starting with ``#`` before the header are skipped.
+* ``hdf5`` (``.h5``, ``.hdf5``, ``.hdf``): every 1-d numeric dataset is a channel named by its
+  path without the leading ``/`` (``rig/pad_acc``), its unit in the attribute ``units`` (or
+  ``unit``). The time axis is a dataset named ``time`` (with ``units``), or the root attributes
+  ``sample_rate`` [Hz] and optionally ``start_time`` [s].
+* ``tdms`` (``.tdms``, NI TDMS through npTDMS): channels ``group/channel``, the unit in the
+  channel property ``unit_string``, the time from ``wf_increment``/``wf_start_offset`` or a
+  time channel. NI scalings stored with the data are applied. Raw integer data (ADC counts)
+  without a scaling raises the loud :class:`UnscaledDataWarning` unless the channel map
+  calibrates it (``scale``/``offset``).
+* ``uff`` (``.uff``, ``.unv``; universal file dataset 58 and 58b, through pyuff): every
+  time-response function (function type 1) is a channel named by its ID line 1, unit from the
+  ordinate units label, time from the abscissa. Frequency-domain functions (FRFs) are read by
+  :func:`read_frf` into a Dataset on ``frequency``.
+* ``netcdf`` (``.nc``): the project's own files (:func:`creepgroan.io.netcdf.read_netcdf`),
+  every numeric variable on ``time`` with a ``units`` attribute.
+
+A channel map (:mod:`creepgroan.io.channels`) names the quantities; the result carries the
+canonical names and units of :data:`creepgroan.io.channels.CANONICAL`, each variable with
+``units``, ``long_name``, ``file_channel`` and ``file_units``. Units are converted with pint
+(:func:`creepgroan.io.units.convert`): ``mrad``, ``deg``, ``rpm``, ``MPa``, ``kN``; ``g`` on an
+acceleration channel is the standard gravity ``g_n`` (pint's ``g`` is the gram), and ``1/min``
+(``U/min``) on a speed channel is revolutions per minute (pint would read radians per minute).
+
+Checks, each a one-line :class:`~creepgroan.errors.ParameterError` (exit code 2 in the CLI):
+unreadable file, a channel the map names that the file lacks, a unit that does not convert,
+a time axis that is missing, not strictly increasing or not uniformly sampled, NaN or inf
+samples, channels of unequal length.
+"""
+
+from __future__ import annotations
+
+import csv
+import gc
+import math
+import re
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from creepgroan.errors import ParameterError
+from creepgroan.io.channels import (
+    CANONICAL,
+    STRAIN,
+    TIME_NAMES,
+    ChannelMap,
+    ChannelSpec,
+    dumps_channel_map,
+    load_channel_map,
+)
+
+__all__ = [
+    "FORMATS",
+    "UNIFORM_TOLERANCE",
+    "RawChannel",
+    "RawFile",
+    "UnscaledDataWarning",
+    "convert_values",
+    "detect_format",
+    "read_frf",
+    "read_measurement",
+    "read_raw",
+    "require_channels",
+    "sample_rate",
+    "to_measurement",
+]
+
+#: Known formats and their file suffixes.
+FORMATS: dict[str, tuple[str, ...]] = {
+    "csv": (".csv", ".txt"),
+    "hdf5": (".h5", ".hdf5", ".hdf"),
+    "tdms": (".tdms",),
+    "uff": (".uff", ".unv"),
+    "netcdf": (".nc", ".nc4"),
+}
+
+#: Largest deviation of one time step from the mean step, as a fraction of it.
+UNIFORM_TOLERANCE = 0.01
+
+
+class UnscaledDataWarning(UserWarning):
+    """A TDMS channel holds raw, unscaled data (ADC counts), not engineering units."""
+
+
+@dataclass
+class RawChannel:
+    """One channel as stored in a file, before the channel map.
+
+    Attributes
+    ----------
+    name : str
+        The file's name of the channel (``group/channel`` in grouped formats).
+    values : numpy.ndarray
+        Samples as stored (scaled by the file's own scaling where it has one).
+    unit : str or None
+        Unit as stored (None when the file gives none).
+    time : numpy.ndarray or None
+        The channel's own time base (TDMS waveform, UFF abscissa), in ``time_unit``.
+    time_unit : str
+        Unit of ``time``.
+    unscaled : bool
+        Raw integer data without a scaling (TDMS ADC counts).
+    """
+
+    name: str
+    values: np.ndarray
+    unit: str | None
+    time: np.ndarray | None = None
+    time_unit: str = "s"
+    unscaled: bool = False
+
+
+@dataclass
+class RawFile:
+    """The channels of one file, before the channel map.
+
+    Attributes
+    ----------
+    path : str
+    format : str
+        One of :data:`FORMATS`.
+    channels : dict of str to RawChannel
+        In file order.
+    attrs : dict
+        File-level metadata (``sample_rate`` and ``start_time`` of HDF5 files).
+    """
+
+    path: str
+    format: str
+    channels: dict[str, RawChannel] = field(default_factory=dict)
+    attrs: dict = field(default_factory=dict)
+
+    def find(self, name: str) -> RawChannel | None:
+        """The channel called ``name``: exact match, else a unique last path component."""
+        if name in self.channels:
+            return self.channels[name]
+        hits = [c for key, c in self.channels.items() if key.rsplit("/", 1)[-1] == name]
+        return hits[0] if len(hits) == 1 else None
+
+
+# ---------------------------------------------------------------------------------------------
+# units
+
+
+#: Spellings of revolutions per minute on motor-speed channels (pint reads ``1/min`` as rad/min).
+_REVOLUTIONS_PER_MINUTE = ("1/min", "U/min", "r/min", "rev/min", "min^-1")
+
+
+def _is_dimensionless(unit: str) -> bool:
+    return unit.strip() in ("", "1", "-", "dimensionless")
+
+
+def convert_values(values, unit: str | None, target: str, where: str, what: str = "") -> np.ndarray:
+    """Convert samples from ``unit`` to ``target``.
+
+    Parameters
+    ----------
+    values : array_like
+        Samples in ``unit``.
+    unit : str or None
+        A pint unit expression (``"mrad"``, ``"MPa"``, ``"rpm"``; ``""``/``"1"`` dimensionless;
+        ``"g"`` on an acceleration is the standard gravity).
+    target : str
+        The canonical unit (``""`` for dimensionless).
+    where : str
+        For messages (``"rig.csv: Pressure"``).
+    what : str, optional
+        What the quantity is, for messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        The samples in ``target`` (multiplicative conversion through
+        :func:`creepgroan.io.units.convert`).
+
+    Raises
+    ------
+    ParameterError
+        No unit, an unknown unit, or one that does not convert to ``target``.
+    """
+    from creepgroan.io.units import convert
+
+    suffix = f" ({what})" if what else ""
+    x = np.asarray(values, dtype=float)
+    shown_target = target if target else "a dimensionless number"
+    if unit is None:
+        raise ParameterError(
+            where, f"has no unit; expected one convertible to {shown_target}{suffix}"
+        )
+    u = unit.strip()
+    if u in ("g", "G") and target == "m/s^2":
+        u = "g_n"  # standard gravity, not the gram
+    if u in _REVOLUTIONS_PER_MINUTE and target == "rad/s":
+        u = "rpm"  # a motor speed "1/min" is revolutions per minute, not radians
+    if _is_dimensionless(u):
+        if _is_dimensionless(target) or target == "rad":
+            return x
+        raise ParameterError(
+            where, f"is dimensionless; expected a unit convertible to {shown_target}{suffix}"
+        )
+    try:
+        factor = convert(f"1 ({u})", target, where, what)
+    except ParameterError:
+        raise ParameterError(
+            where, f'unit "{unit}" does not convert to {shown_target}{suffix}'
+        ) from None
+    return x * factor
+
+
+# ---------------------------------------------------------------------------------------------
+# file readers
+
+
+def detect_format(path: str | Path, format: str | None = None) -> str:
+    """The format of ``path`` from ``format`` or the file suffix (see :data:`FORMATS`)."""
+    if format is not None:
+        fmt = format.lower()
+        if fmt in ("uff58", "uff58b", "unv"):
+            fmt = "uff"
+        if fmt in ("h5", "hdf"):
+            fmt = "hdf5"
+        if fmt in ("nc",):
+            fmt = "netcdf"
+        if fmt not in FORMATS:
+            raise ParameterError(
+                "format", f"unknown format {format!r}; allowed: {', '.join(FORMATS)}"
+            )
+        return fmt
+    suffix = Path(path).suffix.lower()
+    for fmt, suffixes in FORMATS.items():
+        if suffix in suffixes:
+            return fmt
+    known = ", ".join(s for ss in FORMATS.values() for s in ss)
+    raise ParameterError(str(path), f"unknown file type {suffix!r}; known suffixes: {known}")
+
+
+_HEADER = re.compile(r"^\s*(.*?)\s*\[(.*)\]\s*$")
+
+
+def _parse_header(path: str, cells: list[str]) -> list[tuple[str, str | None]]:
+    out = []
+    seen = set()
+    for k, cell in enumerate(cells):
+        m = _HEADER.match(cell)
+        name, unit = (m.group(1), m.group(2).strip()) if m else (cell.strip(), None)
+        if not name:
+            raise ParameterError(
+                path, f"header column {k + 1} has no name (expected 'name [unit]')"
+            )
+        if name in seen:
+            raise ParameterError(path, f"header: column name {name!r} appears twice")
+        seen.add(name)
+        out.append((name, unit))
+    return out
+
+
+def _read_csv(path: str) -> RawFile:
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as fh:
+            skipped = 0
+            header_line = None
+            for line in fh:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    header_line = line
+                    break
+                skipped += 1
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(path, f"cannot read the file ({exc})") from None
+    if header_line is None:
+        raise ParameterError(path, "empty file (expected a header row 'name [unit],...')")
+    delimiter = ","
+    if "," not in header_line:
+        if ";" in header_line:
+            delimiter = ";"
+        elif "\t" in header_line:
+            delimiter = "\t"
+    cells = next(csv.reader([header_line.rstrip("\r\n")], delimiter=delimiter))
+    columns = _parse_header(path, cells)
+    try:
+        data = np.loadtxt(
+            path,
+            delimiter=delimiter,
+            skiprows=skipped + 1,
+            ndmin=2,
+            comments="#",
+            encoding="utf-8-sig",
+        )
+    except ValueError as exc:
+        raise ParameterError(path, f"bad data row: {exc}") from None
+    if data.shape[0] == 0:
+        raise ParameterError(path, "no data rows after the header")
+    if data.shape[1] != len(columns):
+        raise ParameterError(
+            path, f"the header has {len(columns)} columns but the data rows {data.shape[1]}"
+        )
+    raw = RawFile(path, "csv")
+    for k, (name, unit) in enumerate(columns):
+        raw.channels[name] = RawChannel(name, data[:, k].copy(), unit)
+    return raw
+
+
+def _attr_text(value) -> str | None:
+    if value is None:
+        return None
+    if isinstance(value, bytes):
+        value = value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.size == 1:
+        return _attr_text(value.item())
+    return str(value)
+
+
+def _read_hdf5(path: str) -> RawFile:
+    import h5py
+
+    raw = RawFile(path, "hdf5")
+    try:
+        with h5py.File(path, "r") as fh:
+            for key in ("sample_rate", "start_time"):
+                if key in fh.attrs:
+                    raw.attrs[key] = float(np.asarray(fh.attrs[key]).ravel()[0])
+
+            def visit(name, obj):
+                if not isinstance(obj, h5py.Dataset) or obj.ndim != 1:
+                    return
+                if obj.dtype.kind not in "fiub":
+                    return
+                unit = _attr_text(obj.attrs.get("units", obj.attrs.get("unit")))
+                raw.channels[name] = RawChannel(name, np.asarray(obj[()], dtype=float), unit)
+
+            fh.visititems(visit)
+    except OSError as exc:
+        raise ParameterError(path, f"not a readable HDF5 file ({exc})") from None
+    if not raw.channels:
+        raise ParameterError(path, "no 1-d numeric datasets (channels) in the HDF5 file")
+    return raw
+
+
+def _tdms_unscaled(channel, group, tdms_file, data: np.ndarray) -> bool:
+    from nptdms.scaling import get_scaling
+
+    if data.dtype.kind in "iu":
+        return True
+    props = channel.properties
+    declared = any(k.startswith("NI_Scale[") for k in props) or bool(
+        props.get("NI_Number_Of_Scales", 0)
+    )
+    if declared and props.get("NI_Scaling_Status", "unscaled") == "unscaled":
+        return get_scaling(props, group.properties, tdms_file.properties) is None
+    return False
+
+
+def _read_tdms(path: str) -> RawFile:
+    from nptdms import TdmsFile
+
+    raw = RawFile(path, "tdms")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)
+            tdms = TdmsFile.read(path)
+    except Exception as exc:  # npTDMS raises plain ValueError/KeyError/struct errors
+        raise ParameterError(path, f"not a readable TDMS file ({exc})") from None
+    for group in tdms.groups():
+        for channel in group.channels():
+            data = channel[:]
+            if not isinstance(data, np.ndarray) or data.ndim != 1 or data.dtype.kind not in "fiu":
+                continue  # strings, timestamps, DAQmx multi-scaler dictionaries
+            props = channel.properties
+            unit = _attr_text(props.get("unit_string"))
+            try:
+                time = np.asarray(channel.time_track(), dtype=float)
+            except (KeyError, ValueError):
+                time = None
+            name = f"{group.name}/{channel.name}"
+            raw.channels[name] = RawChannel(
+                name,
+                data.astype(float),
+                unit if unit else None,
+                time=time,
+                unscaled=_tdms_unscaled(channel, group, tdms, data),
+            )
+    if not raw.channels:
+        raise ParameterError(path, "no numeric channels in the TDMS file")
+    return raw
+
+
+def _uff_sets(path: str) -> list[dict]:
+    import pyuff
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)
+            uff = pyuff.UFF(path)
+            types = list(np.atleast_1d(uff.get_set_types()))
+            sets = uff.read_sets() if types else []
+            del uff
+            gc.collect()
+    except Exception as exc:  # pyuff raises bare Exception
+        raise ParameterError(path, f"not a readable universal file ({exc})") from None
+    if isinstance(sets, dict):
+        sets = [sets]
+    out = [s for s in sets if s.get("type") == 58]
+    if not out:
+        raise ParameterError(path, "no dataset 58 (function at nodal DOF) in the universal file")
+    return out
+
+
+def _uff_label(value) -> str | None:
+    text = _attr_text(value)
+    if text is None:
+        return None
+    text = text.strip()
+    return None if text in ("", "NONE") else text
+
+
+def _uff_name(s: dict, k: int) -> str:
+    name = _uff_label(s.get("id1"))
+    if name is None:
+        name = f"node{s.get('rsp_node', k)}_dir{s.get('rsp_dir', 0)}"
+    return name
+
+
+#: UFF 58 function types on a time abscissa (1 time response, 0 general/unknown).
+_UFF_TIME_TYPES = (0, 1)
+
+
+def _uff_is_time(s: dict) -> bool:
+    spec = int(s.get("abscissa_spec_data_type", 0))
+    if spec == 17:
+        return True
+    if spec == 18:
+        return False
+    return int(s.get("func_type", 0)) in _UFF_TIME_TYPES
+
+
+def _read_uff(path: str) -> RawFile:
+    sets = _uff_sets(path)
+    raw = RawFile(path, "uff")
+    n_freq = 0
+    for k, s in enumerate(sets):
+        if not _uff_is_time(s):
+            n_freq += 1
+            continue
+        name = _uff_name(s, k)
+        if name in raw.channels:
+            name = f"{name} ({k + 1})"
+        data = np.asarray(s["data"])
+        if np.iscomplexobj(data):
+            raise ParameterError(path, f"{name}: complex data on a time abscissa")
+        raw.channels[name] = RawChannel(
+            name,
+            data.astype(float),
+            _uff_label(s.get("ordinate_axis_units_lab")),
+            time=np.asarray(s["x"], dtype=float),
+            time_unit=_uff_label(s.get("abscissa_axis_units_lab")) or "s",
+        )
+    if not raw.channels:
+        raise ParameterError(
+            path,
+            f"holds {n_freq} frequency-domain function(s) (FRFs) and no time series; "
+            "read FRFs with creepgroan.io.measurements.read_frf",
+        )
+    return raw
+
+
+def _read_netcdf(path: str) -> RawFile:
+    from creepgroan.io.netcdf import read_netcdf
+
+    ds = read_netcdf(path)
+    if "time" not in ds.dims:
+        raise ParameterError(path, "the NetCDF file has no time dimension")
+    raw = RawFile(path, "netcdf")
+    t = ds["time"]
+    raw.channels["time"] = RawChannel(
+        "time", np.asarray(t.values, dtype=float), _attr_text(t.attrs.get("units")) or "s"
+    )
+    for name, var in ds.data_vars.items():
+        if var.dims != ("time",) or var.dtype.kind not in "fiu":
+            continue
+        raw.channels[str(name)] = RawChannel(
+            str(name), np.asarray(var.values, dtype=float), _attr_text(var.attrs.get("units"))
+        )
+    return raw
+
+
+_READERS = {
+    "csv": _read_csv,
+    "hdf5": _read_hdf5,
+    "tdms": _read_tdms,
+    "uff": _read_uff,
+    "netcdf": _read_netcdf,
+}
+
+
+def read_raw(path: str | Path, format: str | None = None) -> RawFile:
+    """Read every channel of a measurement file as stored (no channel map, no conversion).
+
+    Parameters
+    ----------
+    path : str or Path
+    format : str, optional
+        One of :data:`FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    RawFile
+    """
+    fmt = detect_format(path, format)
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(str(path), "no such file")
+    return _READERS[fmt](str(path))
+
+
+# ---------------------------------------------------------------------------------------------
+# channel map -> container
+
+
+def _time_axis(raw: RawFile, cmap: ChannelMap, selected: dict[str, RawChannel]):
+    """The time axis [s] and the name of the file's time channel (or None)."""
+    where = raw.path
+    spec = cmap.time
+    if spec.sample_rate is not None:
+        lengths = {c.values.size for c in selected.values()}
+        n = lengths.pop() if len(lengths) == 1 else None
+        if n is None:
+            raise ParameterError(where, "the channels have different lengths")
+        return spec.start + np.arange(n) / spec.sample_rate, None
+    channel = None
+    if spec.channel is not None:
+        channel = raw.find(spec.channel)
+        if channel is None:
+            raise ParameterError(
+                f"{cmap.source}: time.channel",
+                f"no channel {spec.channel!r} in {where}; channels: {_listing(raw)}",
+            )
+    else:
+        for name in TIME_NAMES:
+            channel = raw.find(name)
+            if channel is not None:
+                break
+    if channel is not None:
+        unit = spec.unit or channel.unit or "s"
+        t = convert_values(channel.values, unit, "s", f"{where}: {channel.name}", "a time")
+        return t, channel.name
+    if raw.format == "hdf5" and "sample_rate" in raw.attrs:
+        fs = raw.attrs["sample_rate"]
+        if not (math.isfinite(fs) and fs > 0):
+            raise ParameterError(where, f"root attribute sample_rate must be > 0 Hz, got {fs!r}")
+        lengths = {c.values.size for c in selected.values()}
+        if len(lengths) != 1:
+            raise ParameterError(where, "the channels have different lengths")
+        return raw.attrs.get("start_time", 0.0) + np.arange(lengths.pop()) / fs, None
+    bases = [(c.name, c.time, c.time_unit) for c in selected.values()]
+    if bases and all(b[1] is not None for b in bases):
+        name0, t0, u0 = bases[0]
+        t = convert_values(t0, u0, "s", f"{where}: {name0}", "a time")
+        for name, tk, uk in bases[1:]:
+            tk = convert_values(tk, uk, "s", f"{where}: {name}", "a time")
+            if tk.shape != t.shape or not np.allclose(tk, t, rtol=0, atol=1e-9 * max(1, t[-1])):
+                raise ParameterError(
+                    where,
+                    f"channels {name0!r} and {name!r} have different time bases; "
+                    "resample them to one time axis",
+                )
+        return t, None
+    raise ParameterError(
+        where,
+        "no time axis: no time channel (time/Time/t) and no time base in the file; "
+        "give [time] channel = ... or sample_rate = ... in the channel map",
+    )
+
+
+def _listing(raw: RawFile, limit: int = 12) -> str:
+    names = list(raw.channels)
+    text = ", ".join(repr(n) for n in names[:limit])
+    return text + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+def _check_time(where: str, t: np.ndarray) -> float:
+    if t.size < 2:
+        raise ParameterError(where, f"needs at least 2 samples, got {t.size}")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise ParameterError(where, f"time is not finite at sample {bad[0]}")
+    dt = np.diff(t)
+    back = np.flatnonzero(dt <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise ParameterError(
+            where,
+            f"time is not strictly increasing: sample {i} at {t[i]:.9g} s follows {t[i - 1]:.9g} s",
+        )
+    step = (t[-1] - t[0]) / (t.size - 1)
+    dev = np.abs(dt - step)
+    worst = int(np.argmax(dev))
+    if dev[worst] > UNIFORM_TOLERANCE * step:
+        raise ParameterError(
+            where,
+            f"time is not uniformly sampled: step {dt[worst]:.6g} s at sample {worst + 1}, "
+            f"mean step {step:.6g} s (samples dropped?); the signal tools need a uniform rate",
+        )
+    return 1.0 / step
+
+
+def _check_finite(where: str, values: np.ndarray, t: np.ndarray) -> None:
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        i = int(bad[0])
+        kind = "NaN" if np.isnan(values[i]) else "inf"
+        raise ParameterError(
+            where,
+            f"{bad.size} sample(s) not finite, first {kind} at sample {i} (t = {t[i]:.6g} s); "
+            "cut the record or fill the gap before analysing it",
+        )
+
+
+def to_measurement(raw: RawFile, channels: ChannelMap | None = None) -> xr.Dataset:
+    """Apply a channel map to a raw file: canonical names, units converted, checks done.
+
+    Parameters
+    ----------
+    raw : RawFile
+        From :func:`read_raw`.
+    channels : ChannelMap, optional
+        Default :meth:`ChannelMap.default` (canonical names taken as they are).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dim ``time`` [s]; one variable per mapped quantity in its canonical unit (a
+        ``torsion_strain`` becomes ``torsion_angle``), with ``units``, ``long_name``,
+        ``file_channel``, ``file_units``. Attributes ``source``, ``format``, ``sample_rate``
+        [Hz], ``channel_map`` (TOML text).
+
+    Warns
+    -----
+    UnscaledDataWarning
+        A mapped TDMS channel holds raw integer counts and the map gives no calibration.
+    """
+    cmap = channels if channels is not None else ChannelMap.default()
+    where = raw.path
+    selected: dict[str, tuple[ChannelSpec, RawChannel]] = {}
+    for name, spec in cmap.channels.items():
+        ch = raw.find(spec.channel)
+        if ch is None:
+            if cmap.identity:
+                continue
+            raise ParameterError(
+                f"{where}: {spec.channel}",
+                f"no such channel (mapped to {name} by {cmap.source}); "
+                f"channels in the file: {_listing(raw)}",
+            )
+        selected[name] = (spec, ch)
+    if not selected:
+        raise ParameterError(
+            where,
+            f"no channel with a canonical name ({', '.join(n for n in CANONICAL if n != STRAIN)});"
+            f" channels in the file: {_listing(raw)}; give a channel map (--channels MAP.toml)",
+        )
+    t, time_name = _time_axis(raw, cmap, {k: ch for k, (_, ch) in selected.items()})
+    for name, (_, ch) in selected.items():
+        if ch.name == time_name:
+            raise ParameterError(f"{where}: {ch.name}", f"is the time axis and cannot be {name}")
+    fs = _check_time(f"{where}: time", t)
+    data_vars = {}
+    for name, (spec, ch) in selected.items():
+        chwhere = f"{where}: {ch.name}"
+        if ch.values.size != t.size:
+            raise ParameterError(chwhere, f"has {ch.values.size} samples, the time axis {t.size}")
+        if ch.unscaled and not spec.calibrated:
+            warnings.warn(
+                f"{where}: {ch.name}: RAW UNSCALED DATA (integer ADC counts, no NI scaling in "
+                f"the file): the values are NOT in {spec.unit or ch.unit or 'engineering units'}"
+                "; give scale/offset for this channel in the channel map",
+                UnscaledDataWarning,
+                stacklevel=3,
+            )
+        values = ch.values * spec.scale + spec.offset
+        _check_finite(chwhere, values, t)
+        unit = spec.unit if spec.unit is not None else ch.unit
+        info = CANONICAL[name]
+        converted = convert_values(values, unit, info.unit, chwhere, info.long_name)
+        attrs = {
+            "units": info.unit if info.unit else "1",
+            "long_name": info.long_name,
+            "file_channel": ch.name,
+            "file_units": unit if unit is not None else "",
+        }
+        if name == STRAIN:
+            angle = CANONICAL["torsion_angle"]
+            attrs.update(
+                {
+                    "units": angle.unit,
+                    "long_name": f"{angle.long_name} (strain gauge x {spec.factor:g} rad)",
+                    "strain_factor": float(spec.factor),
+                    "strain_factor_units": "rad",
+                }
+            )
+            data_vars["torsion_angle"] = ("time", converted * spec.factor, attrs)
+        else:
+            data_vars[name] = ("time", converted, attrs)
+    ds = xr.Dataset(
+        data_vars,
+        coords={"time": ("time", t, {"units": "s", "long_name": "time"})},
+        attrs={
+            "source": raw.path,
+            "format": raw.format,
+            "sample_rate": float(fs),
+            "channel_map": dumps_channel_map(cmap),
+            "creepgroan_kind": "measurement",
+        },
+    )
+    return ds
+
+
+def read_measurement(
+    path: str | Path,
+    channels: ChannelMap | str | Path | None = None,
+    *,
+    format: str | None = None,
+    require: tuple[str, ...] | list[str] = (),
+) -> xr.Dataset:
+    """Read a measurement file into the canonical container.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV, HDF5, TDMS, UFF 58/58b or NetCDF file (see the module docstring).
+    channels : ChannelMap, str or Path, optional
+        The channel map or its TOML file; default: canonical names as they are.
+    format : str, optional
+        Override the format guessed from the suffix.
+    require : sequence of str, optional
+        Canonical quantities that must be present (e.g. ``("torsion_angle",)``).
+
+    Returns
+    -------
+    xarray.Dataset
+        See :func:`to_measurement`.
+
+    Raises
+    ------
+    ParameterError
+        Any of the checks in the module docstring.
+    """
+    cmap = load_channel_map(channels) if isinstance(channels, str | Path) else channels
+    ds = to_measurement(read_raw(path, format), cmap)
+    if require:
+        require_channels(ds, require)
+    return ds
+
+
+def require_channels(ds: xr.Dataset, names, purpose: str = "") -> None:
+    """Raise a one-line :class:`ParameterError` unless every quantity in ``names`` is in ``ds``.
+
+    ``names`` may hold alternatives as tuples: ``("torsion_angle", ("speed", "pressure"))``.
+    """
+    source = str(ds.attrs.get("source", "measurement"))
+    present = [str(v) for v in ds.data_vars]
+    for entry in names:
+        options = (entry,) if isinstance(entry, str) else tuple(entry)
+        if not any(o in ds for o in options):
+            need = " or ".join(options)
+            why = f" (needed {purpose})" if purpose else ""
+            raise ParameterError(
+                source,
+                f"no {need} channel{why}; the record has: {', '.join(present) or 'nothing'}"
+                " (map file channels with --channels MAP.toml)",
+            )
+
+
+def sample_rate(ds: xr.Dataset) -> float:
+    """Sample rate of a Dataset on ``time`` [Hz] (from its time axis)."""
+    t = np.asarray(ds["time"].values, dtype=float)
+    if t.size < 2 or not t[-1] > t[0]:
+        rate = ds.attrs.get("sample_rate")
+        if rate is None:
+            raise ParameterError("time", "needs at least two samples")
+        return float(rate)
+    return (t.size - 1) / (t[-1] - t[0])
+
+
+# ---------------------------------------------------------------------------------------------
+# frequency-domain functions
+
+
+def read_frf(path: str | Path) -> xr.Dataset:
+    """Frequency-domain functions (FRFs, spectra) of a UFF 58/58b file on one frequency axis.
+
+    Parameters
+    ----------
+    path : str or Path
+        A universal file (``.uff``, ``.unv``).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dim ``frequency`` [Hz]; one complex variable per function, named by its ID line 1,
+        with ``units`` (ordinate over denominator label, e.g. ``"m/s^2/N"``), ``function_type``,
+        ``response_node``, ``response_direction``, ``reference_node``, ``reference_direction``.
+
+    Raises
+    ------
+    ParameterError
+        Unreadable file, no frequency-domain function, functions on different frequency
+        axes, NaN values, a non-increasing axis.
+    """
+    path = str(path)
+    if not Path(path).is_file():
+        raise ParameterError(path, "no such file")
+    sets = [s for s in _uff_sets(path) if not _uff_is_time(s)]
+    if not sets:
+        raise ParameterError(path, "no frequency-domain function (FRF) in the universal file")
+    f = np.asarray(sets[0]["x"], dtype=float)
+    unit = _uff_label(sets[0].get("abscissa_axis_units_lab")) or "Hz"
+    f = convert_values(f, unit, "Hz", f"{path}: frequency", "a frequency")
+    if f.size < 2 or np.any(np.diff(f) <= 0):
+        raise ParameterError(path, "the frequency axis is not strictly increasing")
+    data_vars = {}
+    for k, s in enumerate(sets):
+        name = _uff_name(s, k)
+        if name in data_vars:
+            name = f"{name} ({k + 1})"
+        fk = convert_values(
+            np.asarray(s["x"], dtype=float),
+            _uff_label(s.get("abscissa_axis_units_lab")) or "Hz",
+            "Hz",
+            f"{path}: {name}",
+            "a frequency",
+        )
+        if fk.shape != f.shape or not np.allclose(fk, f, rtol=1e-9, atol=0):
+            raise ParameterError(f"{path}: {name}", "is on a different frequency axis")
+        values = np.asarray(s["data"])
+        _check_finite(f"{path}: {name}", values.real + values.imag, f)
+        num = _uff_label(s.get("ordinate_axis_units_lab")) or ""
+        den = _uff_label(s.get("orddenom_axis_units_lab"))
+        units = f"({num})/({den})" if den and num else (num or "1")
+        data_vars[name] = (
+            "frequency",
+            values.astype(complex),
+            {
+                "units": units,
+                "function_type": int(s.get("func_type", 0)),
+                "response_node": int(s.get("rsp_node", 0)),
+                "response_direction": int(s.get("rsp_dir", 0)),
+                "reference_node": int(s.get("ref_node", 0)),
+                "reference_direction": int(s.get("ref_dir", 0)),
+            },
+        )
+    return xr.Dataset(
+        data_vars,
+        coords={"frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"})},
+        attrs={"source": path, "format": "uff", "creepgroan_kind": "frf"},
+    )
