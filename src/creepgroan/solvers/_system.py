@@ -12,7 +12,7 @@ The system travels as two flat arrays, ``sf`` (float64 data) and ``si``
 (int64 layout), built by :func:`pack`: passing two arrays instead of a tuple of
 eleven keeps the reference counting of each call small, which is most of the
 cost of a right-hand side this size. ``si`` holds ``[n_m, law, off_A, off_bF,
-off_ba, off_c, off_p, off_st, n_st, off_sv, off_ft, n_ft, off_fv]``; ``sf[0]``
+off_ba, off_c, off_p, off_st, n_st, off_sv, off_ft, n_ft, off_fv, off_ex]``; ``sf[0]``
 is the friction radius ``r``. ``law`` is the friction law's ``kernel_id``:
 
 0. none: ``F = 0``.
@@ -23,6 +23,21 @@ is the friction radius ``r``. ``law`` is the friction law's ``kernel_id``:
    ``F = sigma0 z + sigma1 h + sigma2 v``; params ``[mu_s, mu_d, v_s, alpha, s0, s1, s2]``.
 4. Prandtl-Tomlinson (overdamped tip, see :mod:`creepgroan.friction.tomlinson`):
    states ``(e, s)``, params ``[mu_s, a, k_t, gamma]``.
+
+High-frequency excitation (the active pad or carrier of thesis 6.1, time domain). The
+last block of ``sf``, at ``off_ex``, is ``[a_n, f_n, b_t, f_t]``, all zero unless
+:func:`pack` is given ``excitation``:
+
+* out-of-plane (normal) vibration: ``N(t) = N_sched(t) (1 + a_n sin(2 pi f_n t))``
+  (``a_n`` relative amplitude [-], ``f_n`` [Hz]);
+* in-plane vibration: the pad's contact surface is displaced along the sliding
+  direction by ``u(t) = b_t sin(2 pi f_t t)`` (``b_t`` [m], ``f_t`` [Hz]), so
+  ``v = r Omega0(t) + c . x - du/dt`` with ``du/dt = 2 pi f_t b_t cos(2 pi f_t t)``
+  (the x_t shift of Eq. 6.9 seen by the contact law as a relative velocity).
+
+A zero amplitude skips its term, so a system without excitation evaluates exactly
+(bit for bit) what it did before the block existed. Neither term depends on the
+state: the Jacobian keeps its form, evaluated at the modulated ``N`` and ``v``.
 
 All functions are allocation-free over caller-provided arrays, except the
 Jacobian's small scratch.
@@ -40,14 +55,28 @@ G_FLOOR = 1e-12  # [N] floor of the Stribeck force g = N mu(v), keeps N = 0 fini
 
 # Indices into the layout array ``si``.
 NM, LAW, OFF_A, OFF_BF, OFF_BA, OFF_C, OFF_P, OFF_ST, N_ST, OFF_SV, OFF_FT, N_FT, OFF_FV = range(13)
-LAYOUT_SIZE = 13
+OFF_EX = 13
+LAYOUT_SIZE = 14
+#: Entries of the excitation block at ``si[OFF_EX]``: ``[a_n, f_n, b_t, f_t]``.
+EXCITATION_SIZE = 4
 
 
-def pack(a, b_f, b_a, c, radius, law, params, speed_t, speed_v, force_t, force_v):
-    """The flat ``(sf, si)`` layout of a system (see the module docstring)."""
+def pack(a, b_f, b_a, c, radius, law, params, speed_t, speed_v, force_t, force_v, excitation=None):
+    """The flat ``(sf, si)`` layout of a system (see the module docstring).
+
+    ``excitation`` is ``None`` (no high-frequency excitation) or the four numbers
+    ``[a_n, f_n, b_t, f_t]``: relative normal-force amplitude [-] at ``f_n`` [Hz] and
+    in-plane displacement amplitude [m] at ``f_t`` [Hz].
+    """
     nm = a.shape[0]
+    if excitation is None:
+        ex = np.zeros(EXCITATION_SIZE)
+    else:
+        ex = np.asarray(excitation, dtype=float).ravel()
+        if ex.shape != (EXCITATION_SIZE,) or not np.all(np.isfinite(ex)):
+            raise ValueError(f"excitation needs 4 finite numbers [a_n, f_n, b_t, f_t], got {ex}")
     blocks = [np.array([float(radius)]), a.ravel(), b_f, b_a, c, params, speed_t, speed_v]
-    blocks += [force_t, force_v]
+    blocks += [force_t, force_v, ex]
     offsets = np.cumsum([0] + [b.size for b in blocks])
     si = np.array(
         [
@@ -64,6 +93,7 @@ def pack(a, b_f, b_a, c, radius, law, params, speed_t, speed_v, force_t, force_v
             offsets[8],
             force_t.size,
             offsets[9],
+            offsets[10],
         ],
         dtype=np.int64,
     )
@@ -116,9 +146,12 @@ def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def inputs(t, sf, si):
-    """Motor speed, its rate, and normal force at time ``t``."""
+    """Motor speed, its rate, and normal force at time ``t`` (with its excitation)."""
     speed, accel = schedule_value(t, sf, si[OFF_ST], si[OFF_SV], si[N_ST])
     force, _ = schedule_value(t, sf, si[OFF_FT], si[OFF_FV], si[N_FT])
+    a_n = sf[si[OFF_EX]]
+    if a_n != 0.0:
+        force *= 1.0 + a_n * math.sin(TWO_PI * sf[si[OFF_EX] + 1] * t)
     return speed, accel, force
 
 
@@ -129,6 +162,11 @@ def _velocity(t, y, sf, si):
     v = sf[0] * speed
     for i in range(si[NM]):
         v += sf[oc + i] * y[i]
+    oe = si[OFF_EX]
+    b_t = sf[oe + 2]
+    if b_t != 0.0:
+        w_t = TWO_PI * sf[oe + 3]
+        v -= w_t * b_t * math.cos(w_t * t)
     return v, accel, force
 
 
