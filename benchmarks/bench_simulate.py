@@ -1,4 +1,4 @@
-"""Benchmark of the compiled Radau IIA integrator against scipy's Radau on plain Python.
+"""Benchmark of the compiled stiff integrators against scipy's Radau on plain Python.
 
 Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_simulate.py``
 
@@ -19,6 +19,13 @@ Prints, from one run:
 3. the speed ratio (target >= 100x);
 4. the largest difference of the two torsion-angle trajectories on that grid,
    relative to its peak-to-peak.
+
+Each section adds the same lines for the compiled Rosenbrock kernels
+(:class:`~creepgroan.solvers.smooth.Rodas4`, :class:`~creepgroan.solvers.smooth.Rodas5P`)
+beside the default Radau IIA, from the same run; and (5) compares all three
+with a tight reference (Radau IIA at rtol 1e-11, which Rodas5P at 1e-11
+reproduces to ~1e-10 of the peak-to-peak), so that the speed ratios can be
+read against the accuracy each kernel delivers at rtol 1e-6.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from scipy.integrate import solve_ivp
 from creepgroan.friction import Bristle
 from creepgroan.models import BrakeModel, Operating, Pad, Shaft, TwoDof
 from creepgroan.simulation import compile_model, initial_state, simulate
-from creepgroan.solvers.smooth import integrate
+from creepgroan.solvers.smooth import Rodas4, Rodas5P, integrate
 
 # Idealized brake rig, Tables 4.1 + 4.3 (pad mass 0.3 kg).
 I_D, K_THETA, D_THETA, R = 0.2025, 1.036e4, 2.0, 0.15
@@ -69,8 +76,19 @@ integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
 t2 = time.perf_counter()
 integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
 t3 = time.perf_counter()
-print(json.dumps({"import": t1 - t0, "first_call": t2 - t1, "second_call": t3 - t2}))
+out = {"import": t1 - t0, "first_call": t2 - t1, "second_call": t3 - t2}
+from creepgroan.solvers.smooth import Rodas4, Rodas5P
+for solver in (Rodas4(), Rodas5P()):
+    ta = time.perf_counter()
+    integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6, solver=solver)
+    tb = time.perf_counter()
+    integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6, solver=solver)
+    tc = time.perf_counter()
+    out[solver.name] = {"first_call": tb - ta, "second_call": tc - tb}
+print(json.dumps(out))
 """
+
+ROSENBROCK = (Rodas4(), Rodas5P())
 
 
 def compile_times() -> tuple[dict, dict]:
@@ -149,6 +167,7 @@ def jac_343(t, y):
 
 def main() -> None:
     print("creepgroan benchmark: compiled Radau IIA vs scipy solve_ivp(Radau)")
+    print("(and, in the same run, the compiled Rosenbrock kernels Rodas4 and Rodas5P)")
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs\n")
 
     # (1) compile time, across processes
@@ -165,7 +184,19 @@ def main() -> None:
         f"{warm['second_call'] * 1e3:.2f} ms  ({warm['cache_files']} cache files)"
     )
     cached_ok = warm["first_call"] < 0.2 * cold["first_call"]
-    print(f"    cached across processes: {'yes' if cached_ok else 'NO'}\n")
+    print(f"    cached across processes: {'yes' if cached_ok else 'NO'}")
+    for solver in ROSENBROCK:
+        c1, c2 = cold[solver.name], warm[solver.name]
+        print(
+            f"    {solver.label + ':':8s} 1st process first call (compile) "
+            f"{c1['first_call']:.2f} s, 2nd process first call (cache load) "
+            f"{c2['first_call']:.2f} s, second call "
+            f"{c2['second_call'] * 1e3:.2f} ms"
+        )
+    print(
+        "    (the Rodas kernels share one compiled core, so the second one compiles in "
+        "seconds;\n     the first Rodas compile also reuses the right-hand side Radau compiled)\n"
+    )
 
     # (2) the 2 s simulation
     model = BrakeModel(
@@ -184,14 +215,25 @@ def main() -> None:
         assert np.allclose(jac_343(0.0, y), cs.jacobian(0.0, y), rtol=1e-12, atol=1e-9)
 
     integrate(cs, y0, 0.0, 1e-3, rtol=RTOL, atol=atol)  # compile (or load) outside the timing
+    for solver in ROSENBROCK:
+        integrate(cs, y0, 0.0, 1e-3, rtol=RTOL, atol=atol, solver=solver)
     simulate(model, 1e-3, rtol=RTOL)
     best = math.inf
     seg = None
-    for _ in range(3):
+    rosen_best = {solver.name: math.inf for solver in ROSENBROCK}
+    rosen_seg = {}
+    for _ in range(3):  # interleaved, so that a busy machine slows all kernels alike
         t0 = time.perf_counter()
         seg = integrate(cs, y0, 0.0, DURATION, grid, rtol=RTOL, atol=atol)
         best = min(best, time.perf_counter() - t0)
+        for solver in ROSENBROCK:
+            t0 = time.perf_counter()
+            rosen_seg[solver.name] = integrate(
+                cs, y0, 0.0, DURATION, grid, rtol=RTOL, atol=atol, solver=solver
+            )
+            rosen_best[solver.name] = min(rosen_best[solver.name], time.perf_counter() - t0)
     assert seg is not None and seg.status == 0, seg
+    assert all(s.status == 0 for s in rosen_seg.values()), rosen_seg
     best_sim = math.inf
     for _ in range(3):
         t0 = time.perf_counter()
@@ -206,6 +248,13 @@ def main() -> None:
         f"{seg.stats['rejected']} rejected, nfev {seg.stats['nfev']}, njev {seg.stats['njev']})"
     )
     print(f"    simulate() incl. dataset: {best_sim * 1e3:6.1f} ms (best of 3)")
+    for solver in ROSENBROCK:
+        st = rosen_seg[solver.name].stats
+        print(
+            f"    compiled {solver.label + ':':9s}     {rosen_best[solver.name] * 1e3:8.1f} ms "
+            f"(best of 3; {st['steps']} steps, {st['rejected']} rejected, nfev {st['nfev']}, "
+            f"njev {st['njev']}, nlu {st['nlu']}; integrate(..., solver={solver.label}()))"
+        )
 
     # scipy: probe a short span, then the full span if it fits the budget
     probe = 0.25
@@ -254,6 +303,13 @@ def main() -> None:
         f"(3) speed ratio scipy / compiled: {ratio:.0f}x (target >= 100x: "
         f"{'met' if ratio >= 100 else 'NOT met'})"
     )
+    for solver in ROSENBROCK:
+        r = t_scipy / rosen_best[solver.name]
+        print(
+            f"    speed ratio scipy / {solver.label}: {r:.0f}x (target >= 100x: "
+            f"{'met' if r >= 100 else 'NOT met'}); {best / rosen_best[solver.name]:.2f}x "
+            "the compiled Radau IIA"
+        )
 
     # (4) trajectories
     ours = seg.samples[: compared.size, 0]
@@ -268,6 +324,30 @@ def main() -> None:
     first = compared <= 0.25
     d1 = float(np.max(np.abs(ours[first] - theirs[first])))
     print(f"    over the first 0.25 s alone: {d1 / p2p:.2e} of peak-to-peak")
+    for solver in ROSENBROCK:
+        mine = rosen_seg[solver.name].samples[: compared.size, 0]
+        dr = float(np.max(np.abs(mine - theirs)))
+        dc = float(np.max(np.abs(mine - ours)))
+        print(
+            f"    {solver.label + ':':8s} vs scipy {dr:.3e} rad = {dr / p2p:.2e} of peak-to-peak; "
+            f"vs the compiled Radau IIA {dc / p2p:.2e}"
+        )
+
+    # (5) accuracy at rtol 1e-6 against a tight reference
+    ref = integrate(cs, y0, 0.0, DURATION, grid, rtol=1e-11)
+    assert ref.status == 0, ref
+    p2p_ref = float(np.ptp(ref.samples[:, 0]))
+    print(
+        f"(5) torsion-angle error at rtol {RTOL:g} against Radau IIA at rtol 1e-11 "
+        f"({ref.stats['steps']} steps), relative to the peak-to-peak"
+    )
+    runs = [("Radau IIA", seg)] + [(s.label, rosen_seg[s.name]) for s in ROSENBROCK]
+    if compared.size == grid.size:
+        runs.append(("scipy Radau", None))
+    for label, run in runs:
+        traj = sol.y[0] if run is None else run.samples[:, 0]
+        e = float(np.max(np.abs(traj - ref.samples[:, 0]))) / p2p_ref
+        print(f"    {label + ':':12s} {e:.2e}")
 
 
 if __name__ == "__main__":

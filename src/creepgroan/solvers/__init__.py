@@ -13,7 +13,7 @@ import hashlib
 import os
 from pathlib import Path
 
-_KERNEL_MODULES = ("_system", "radau", "cycles")
+_KERNEL_MODULES = ("_system", "radau", "rodas", "cycles")
 _STAMP = "creepgroan-kernels.sha256"
 
 

@@ -1,20 +1,71 @@
-"""Python face of the compiled stiff integrator: build a system once, integrate segments.
+"""Python face of the compiled stiff integrators: build a system once, integrate segments.
 
 Validation happens here, once; :func:`integrate` then hands plain arrays to the
-compiled :func:`~creepgroan.solvers.radau.integrate_kernel`.
+compiled kernel of the solver object it is given: :class:`Radau5` (the
+default, :func:`~creepgroan.solvers.radau.integrate_kernel`), :class:`Rodas4`
+or :class:`Rodas5P` (:mod:`~creepgroan.solvers.rodas`). All kernels share one
+signature, one ``stats`` layout and one set of status codes; :data:`SOLVERS`
+maps names to the solver classes for the edges (CLI, model files).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from creepgroan.errors import SolverError
 from creepgroan.friction import FrictionLaw
 from creepgroan.models import LinearMechanics, Schedule
-from creepgroan.solvers import _system
+from creepgroan.solvers import _system, rodas
 from creepgroan.solvers.radau import STATUS_MESSAGES, integrate_kernel
+
+# The kernels are Numba dispatchers, which bind like methods when read from a class:
+# ``staticmethod`` keeps ``solver.kernel`` the plain function (init=False fields
+# live on the class).
+
+
+@dataclass(frozen=True)
+class Radau5:
+    """Radau IIA (order 5, 3 implicit stages, simplified Newton iterations)."""
+
+    name: str = field(default="radau", init=False)
+    label: str = field(default="Radau", init=False, repr=False)
+    order: int = field(default=5, init=False, repr=False)
+    kernel: Callable = field(
+        default=staticmethod(integrate_kernel), init=False, repr=False, compare=False
+    )
+
+
+@dataclass(frozen=True)
+class Rodas4:
+    """Rodas4 (Hairer & Wanner): Rosenbrock, order 4 (embedded 3), 6 stages, one LU a step."""
+
+    name: str = field(default="rodas4", init=False)
+    label: str = field(default="Rodas4", init=False, repr=False)
+    order: int = field(default=4, init=False, repr=False)
+    kernel: Callable = field(
+        default=staticmethod(rodas.rodas4_kernel), init=False, repr=False, compare=False
+    )
+
+
+@dataclass(frozen=True)
+class Rodas5P:
+    """Rodas5P (Steinebach 2023): Rosenbrock, order 5 (embedded 4), 8 stages, one LU a step."""
+
+    name: str = field(default="rodas5p", init=False)
+    label: str = field(default="Rodas5P", init=False, repr=False)
+    order: int = field(default=5, init=False, repr=False)
+    kernel: Callable = field(
+        default=staticmethod(rodas.rodas5p_kernel), init=False, repr=False, compare=False
+    )
+
+
+#: The solver :func:`integrate` uses unless it is given another.
+DEFAULT_SOLVER = Radau5()
+#: Solver classes by name, for the edges that take a string.
+SOLVERS = {"radau": Radau5, "rodas4": Rodas4, "rodas5p": Rodas5P}
 
 
 @dataclass(frozen=True)
@@ -171,8 +222,9 @@ def integrate(
     first_step: float = 0.0,
     fixed_step: float = 0.0,
     raise_on_failure: bool = False,
+    solver: Radau5 | Rodas4 | Rodas5P = DEFAULT_SOLVER,
 ) -> Segment:
-    """Integrate a compiled brake system with Radau IIA from ``t0`` to ``t1``.
+    """Integrate a compiled brake system from ``t0`` to ``t1`` (Radau IIA by default).
 
     Parameters
     ----------
@@ -203,6 +255,9 @@ def integrate(
     raise_on_failure : bool
         Raise :class:`~creepgroan.errors.SolverError` instead of returning a
         failed segment.
+    solver : Radau5, Rodas4 or Rodas5P
+        The integrator (an object with a ``kernel``), :data:`DEFAULT_SOLVER`
+        unless given.
     """
     y0 = np.ascontiguousarray(y0, dtype=float)
     n = system.n_states
@@ -225,7 +280,7 @@ def integrate(
     y_end = np.empty(n)
     err = np.zeros(n)
     stats = np.zeros(8)
-    status, k = integrate_kernel(
+    status, k = solver.kernel(
         *system.packed,
         y0,
         float(t0),
@@ -265,7 +320,7 @@ def integrate(
         error_estimate=err,
     )
     if raise_on_failure and status != 0:
-        raise_failure(seg, system)
+        raise_failure(seg, system, solver.label)
     return seg
 
 
@@ -277,11 +332,11 @@ def _event_mode(stop_at_zero: bool, level: float | None, direction: int) -> int:
     return direction
 
 
-def raise_failure(seg: Segment, system: CompiledSystem) -> None:
+def raise_failure(seg: Segment, system: CompiledSystem, label: str = "Radau") -> None:
     names = system.mechanics.state_names + system.law.state_names
     state = ", ".join(f"{nm}={v:.6g}" for nm, v in zip(names, seg.y_end, strict=False))
     raise SolverError(
         "solver",
-        f"Radau integration failed at t = {seg.t_end:.9g} s: {seg.message} "
+        f"{label} integration failed at t = {seg.t_end:.9g} s: {seg.message} "
         f"(after {seg.stats['steps']} steps); state: {state}",
     )
