@@ -77,6 +77,7 @@ def test_real_brake_groans_near_30_hz_with_its_second_harmonic():
         (["idealized-brake", "--pressure", "1:2:3"], "--pressure"),
         (["idealized-brake", "--sample-rate", "0"], "--sample-rate"),
         (["idealized-brake", "--initial", "moving"], "--initial"),
+        (["idealized-brake", "--solver", "euler"], "--solver"),
         (["idealized-brake", "--set", "shaft.inertia=0"], "shaft.inertia"),
         (["idealized-brake", "--set", "shaft.inertia=-2"], "shaft.inertia"),
         (["idealized-brake", "--set", "friction.mu_static=2.5"], "friction.mu_static"),
@@ -119,3 +120,15 @@ def test_speed_ramp_writes_a_spectrogram(tmp_path, capsys):
     assert code == 0
     assert (plots / "spectrogram.png").stat().st_size > 0
     capsys.readouterr()
+
+
+def test_rosenbrock_solver_gives_the_same_groan():
+    """The Rodas4 kernel (benchmark's fastest) and Radau agree on the thesis' operating point."""
+    from creepgroan.solvers.smooth import Rodas4
+
+    model = cg.load_preset("idealized-brake")
+    a = cg.simulate(model, 0.5, rtol=1e-8)
+    b = cg.simulate(model, 0.5, rtol=1e-8, solver=Rodas4())
+    assert b.attrs["solver"] == "rodas4" and a.attrs["solver"] == "radau"
+    ptp = float(np.ptp(a.torsion_angle.values))
+    assert float(np.max(np.abs(a.torsion_angle.values - b.torsion_angle.values))) < 1e-4 * ptp

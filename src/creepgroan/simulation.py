@@ -16,7 +16,7 @@ import xarray as xr
 
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
-from creepgroan.solvers.smooth import CompiledSystem, integrate, raise_failure
+from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
 
 #: The initial states ``simulate`` knows (``--initial``).
 INITIAL_STATES = ("stick", "equilibrium", "rest")
@@ -111,6 +111,7 @@ def simulate(
     atol=None,
     stick_tolerance: float = 0.01,
     progress: Callable[[float], None] | None = None,
+    solver=None,
 ) -> xr.Dataset:
     """Simulate ``model`` for ``duration`` seconds.
 
@@ -137,6 +138,9 @@ def simulate(
         Smooth laws: a sample sticks while ``|v| < stick_tolerance r |Omega0|``.
     progress : callable, optional
         Called with the fraction done (0..1) as the integration advances.
+    solver : solver object, optional
+        The stiff integrator for smooth laws: ``creepgroan.solvers.smooth.Radau5()``
+        (default), ``Rodas4()`` or ``Rodas5P()`` (see ``docs/solvers.md``).
 
     Returns
     -------
@@ -159,9 +163,10 @@ def simulate(
         states, stick, friction = _run_switch(system, init, times, duration, rtol, progress)
         solver = "switch-closed-form"
     else:
-        states = _run_smooth(system, init.state, times, duration, rtol, atol, progress)
+        solver = solver or DEFAULT_SOLVER
+        states = _run_smooth(system, init.state, times, duration, rtol, atol, progress, solver)
         stick = friction = None
-        solver = "radau-iia-5"
+        solver = solver.name
     ds = _dataset(model, system, times, states, stick, friction, stick_tolerance)
     ds.attrs.update(
         {
@@ -174,7 +179,7 @@ def simulate(
     return ds
 
 
-def _run_smooth(system, y0, times, duration, rtol, atol, progress):
+def _run_smooth(system, y0, times, duration, rtol, atol, progress, solver=None):
     # Chunks of at most 1 s keep each kernel call's step budget independent of the
     # duration; with a progress callback, finer chunks (at most 50) report progress.
     n_chunks = int(np.ceil(duration / 1.0))
@@ -188,7 +193,17 @@ def _run_smooth(system, y0, times, duration, rtol, atol, progress):
     k = 0
     for a, b in itertools.pairwise(edges):
         stop = np.searchsorted(times, b, side="right") if b < duration else times.size
-        seg = integrate(system, y, a, b, times[k:stop], rtol=rtol, atol=atol, first_step=first)
+        seg = integrate(
+            system,
+            y,
+            a,
+            b,
+            times[k:stop],
+            rtol=rtol,
+            atol=atol,
+            first_step=first,
+            solver=solver or DEFAULT_SOLVER,
+        )
         if seg.status != 0:
             raise_failure(seg, system)
         states[k : k + seg.n_samples] = seg.samples[: seg.n_samples]

@@ -34,6 +34,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--rtol", default="1e-8", help="relative tolerance of the integrator (1e-8)")
     p.add_argument(
+        "--solver",
+        default="radau",
+        help="stiff integrator for smooth laws: radau (default), rodas4, rodas5p",
+    )
+    p.add_argument(
         "--set",
         metavar="SECTION.KEY=VALUE",
         action="append",
@@ -59,6 +64,10 @@ def run(args) -> int:
         raise ParameterError(
             "--initial", f"unknown {args.initial!r}; allowed: {', '.join(INITIAL_STATES)}"
         )
+    from creepgroan.solvers.smooth import SOLVERS
+
+    if args.solver not in SOLVERS:
+        raise ParameterError("--solver", f"unknown {args.solver!r}; allowed: {', '.join(SOLVERS)}")
     if duration * sample_rate > 2e8:
         raise ParameterError("--duration", "more than 2e8 samples; lower --sample-rate")
     if args.out:
@@ -83,6 +92,7 @@ def run(args) -> int:
             sample_rate=sample_rate,
             rtol=rtol,
             progress=progress,
+            solver=SOLVERS[args.solver](),
         )
     finally:
         if progress is not None:

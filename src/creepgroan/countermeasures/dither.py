@@ -1163,7 +1163,7 @@ def simulate_excited(
     ds.attrs.update(
         {
             "initial": initial,
-            "solver": "radau-iia-5",
+            "solver": "radau",
             "rtol": float(rtol),
             "sample_rate": float(sample_rate),
             "excitation.direction": excitation.direction,
