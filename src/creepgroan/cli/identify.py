@@ -1,0 +1,179 @@
+"""``creepgroan identify friction``: the bristle law from a measured record (thesis 4.2).
+
+Reads a record (NetCDF: a ``creepgroan simulate --out`` file or any Dataset with
+``time``, ``torsion_angle``, ``torsion_rate``), identifies
+``(mu_d, mu_s - mu_d, v_s, sigma0, sigma1)`` by minimising W(X) of Eq. 4.2 and
+writes a complete model file (structure of MODEL, identified law, the record's
+operating point) that ``simulate`` and ``map`` take as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from creepgroan.errors import ParameterError
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "identify",
+        help="identify friction-law parameters from a measured record",
+        description="Identify model parameters from measurements (thesis chapter 4).",
+    )
+    what = p.add_subparsers(dest="what", metavar="WHAT", parser_class=type(p))
+    what.required = True
+    f = what.add_parser(
+        "friction",
+        help="the bristle law's five parameters by global optimisation of W(X) (Eq. 4.2)",
+        description=(
+            "Fit mu_d, mu_s - mu_d, v_s, sigma0 and sigma1 of the bristle law to the torsion "
+            "angle and rate of DATA, simulating MODEL's structure from the record's first "
+            "(stick) sample (Eq. 4.3); write the identified model as a TOML model file."
+        ),
+    )
+    f.add_argument("data", metavar="DATA", help="NetCDF record (time, torsion_angle, torsion_rate)")
+    f.add_argument(
+        "--model", required=True, metavar="MODEL", help="preset name or .toml: the structure"
+    )
+    f.add_argument(
+        "--method", default="de", help="global method: de (default), cma or ga (the thesis' GA)"
+    )
+    f.add_argument("--seed", default="0", help="random seed (0): same seed, same result")
+    f.add_argument("--window", metavar="T0:T1", help="time window of the record [s]")
+    f.add_argument(
+        "--workers", metavar="K", help="worker processes for the evaluations (all cores)"
+    )
+    f.add_argument(
+        "--bound",
+        metavar="NAME=LO:HI",
+        action="append",
+        default=[],
+        help=(
+            "replace a search bound (repeatable); NAME one of mu_dynamic, mu_difference, "
+            "stribeck_velocity, bristle_stiffness, bristle_damping"
+        ),
+    )
+    f.add_argument(
+        "--max-evaluations",
+        metavar="N",
+        help="cap the global search at about N simulations (default: the method's own)",
+    )
+    f.add_argument("--rtol", default="1e-5", help="integrator tolerance of the search (1e-5)")
+    f.add_argument(
+        "--set",
+        metavar="SECTION.KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a value of MODEL (repeatable)",
+    )
+    f.add_argument("--plot", metavar="FILE.png", help="draw the fit (Fig. 4.5, 4.8)")
+    f.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    f.add_argument("--out", required=True, metavar="FILE.toml", help="identified model file")
+    f.set_defaults(run=run)
+    return p
+
+
+def _check_target(path: str, option: str, suffixes: tuple[str, ...]) -> Path:
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if target.suffix.lower() not in suffixes:
+        raise ParameterError(option, f"expected a file name ending in {' or '.join(suffixes)}")
+    if not parent.is_dir():
+        raise ParameterError(option, f"directory {str(parent)!r} does not exist")
+    if target.is_dir():
+        raise ParameterError(option, f"{path!r} is a directory")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(option, f"directory {str(parent)!r} is not writable")
+    return target
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it (no half-written file)."""
+    tmp = path.parent / f".{path.name}.{os.getpid()}.partial"
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_record(path: str, option: str = "DATA"):
+    """A record Dataset from a NetCDF file (one-line errors)."""
+    from creepgroan.io.netcdf import read_netcdf
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(option, f"{path!r}: no such file")
+    try:
+        return read_netcdf(p)
+    except ParameterError as exc:
+        raise ParameterError(
+            option,
+            f"{exc.what} (identify reads NetCDF; convert CSV/HDF5/TDMS records to NetCDF first)",
+        ) from None
+
+
+def run(args) -> int:
+    from creepgroan.cli._common import number
+    from creepgroan.identify.bristle import METHODS, _parse_bounds, identify_bristle, with_budget
+    from creepgroan.io.model_file import dump_model, loads_model
+    from creepgroan.io.presets import resolve_model
+
+    if args.method not in METHODS:
+        raise ParameterError("--method", f"unknown {args.method!r}; allowed: {', '.join(METHODS)}")
+    try:
+        seed = int(args.seed)
+    except ValueError:
+        raise ParameterError("--seed", f"expected an integer, got {args.seed!r}") from None
+    if args.workers is None:
+        workers = os.cpu_count() or 1
+    else:
+        try:
+            workers = int(args.workers)
+        except ValueError:
+            raise ParameterError(
+                "--workers", f"expected an integer, got {args.workers!r}"
+            ) from None
+        if workers < 1:
+            raise ParameterError("--workers", f"must be >= 1, got {workers}")
+    rtol = number("--rtol", args.rtol, positive=True)
+    if not rtol < 1:
+        raise ParameterError("--rtol", f"must be < 1, got {args.rtol}")
+    method = args.method
+    if args.max_evaluations is not None:
+        try:
+            method = with_budget(args.method, int(args.max_evaluations))
+        except ValueError:
+            raise ParameterError(
+                "--max-evaluations", f"expected an integer, got {args.max_evaluations!r}"
+            ) from None
+    bounds = _parse_bounds(args.bound)
+    out = _check_target(args.out, "--out", (".toml",))
+    plot = _check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
+    model = resolve_model(args.model, args.set)
+    data = read_record(args.data)
+    result = identify_bristle(
+        data,
+        model,
+        method=method,
+        seed=seed,
+        window=args.window,
+        bounds=bounds or None,
+        workers=workers,
+        rtol=rtol,
+        progress=not args.no_progress,
+    )
+    identified = result.to_model()
+    text = dump_model(identified)
+    loads_model(text, identified.name)  # the file must read back as it is
+    if plot is not None:
+        fig = result.plot()
+        fig.savefig(plot, dpi=150)
+    write_text_atomic(out, text)
+    print(result.report())
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
