@@ -34,7 +34,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "(stick) sample (Eq. 4.3); write the identified model as a TOML model file."
         ),
     )
-    f.add_argument("data", metavar="DATA", help="NetCDF record (time, torsion_angle, torsion_rate)")
+    f.add_argument(
+        "data", metavar="DATA", help="record: NetCDF result, or CSV/HDF5/TDMS/UFF with --channels"
+    )
+    f.add_argument("--channels", metavar="MAP.toml", help="channel map of a rig file")
     f.add_argument(
         "--model", required=True, metavar="MODEL", help="preset name or .toml: the structure"
     )
@@ -101,20 +104,27 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
-def read_record(path: str, option: str = "DATA"):
-    """A record Dataset from a NetCDF file (one-line errors)."""
+def read_record(path: str, option: str = "DATA", channels: str | None = None):
+    """A record Dataset from a NetCDF result or a rig file (CSV, HDF5, TDMS, UFF).
+
+    Rig files go through :func:`creepgroan.io.measurements.read_measurement` with the
+    channel map ``channels``; a missing ``torsion_rate`` is derived from the angle by the
+    filtered derivative of :mod:`creepgroan.signals.derivative`.
+    """
     from creepgroan.io.netcdf import read_netcdf
 
     p = Path(path)
     if not p.is_file():
         raise ParameterError(option, f"{path!r}: no such file")
-    try:
+    if p.suffix.lower() in (".nc", ".netcdf") and channels is None:
         return read_netcdf(p)
-    except ParameterError as exc:
-        raise ParameterError(
-            option,
-            f"{exc.what} (identify reads NetCDF; convert CSV/HDF5/TDMS records to NetCDF first)",
-        ) from None
+    from creepgroan.io.measurements import read_measurement
+    from creepgroan.signals.derivative import torsion_rate
+
+    ds = read_measurement(p, channels)
+    if "torsion_rate" not in ds and "torsion_angle" in ds:
+        ds["torsion_rate"] = torsion_rate(ds)
+    return ds
 
 
 def run(args) -> int:
@@ -155,7 +165,7 @@ def run(args) -> int:
     out = _check_target(args.out, "--out", (".toml",))
     plot = _check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
     model = resolve_model(args.model, args.set)
-    data = read_record(args.data)
+    data = read_record(args.data, channels=args.channels)
     result = identify_bristle(
         data,
         model,

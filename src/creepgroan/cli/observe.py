@@ -23,7 +23,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "and slip, and compare with the friction force of models (Table 4.4)."
         ),
     )
-    p.add_argument("data", metavar="DATA", help="NetCDF record (time, torsion_angle, torsion_rate)")
+    p.add_argument(
+        "data", metavar="DATA", help="record: NetCDF result, or CSV/HDF5/TDMS/UFF with --channels"
+    )
+    p.add_argument("--channels", metavar="MAP.toml", help="channel map of a rig file")
     p.add_argument(
         "--model", required=True, metavar="MODEL", help="preset name or .toml: the shaft"
     )
@@ -124,7 +127,7 @@ def run(args) -> int:
             model.structure.shaft, number("--bandwidth", args.bandwidth, positive=True)
         )
     compare = [resolve_model(m) for m in (args.compare or [])] or [model]
-    data = read_record(args.data)
+    data = read_record(args.data, channels=args.channels)
     record = prepare_record(data, model, window=args.window)
     observed = observe(
         record,
