@@ -48,7 +48,6 @@ Every problem is a one-line :class:`~creepgroan.errors.ParameterError` located i
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import tomllib
@@ -65,6 +64,9 @@ from creepgroan.countermeasures.vehicle import (
     Vehicle,
 )
 from creepgroan.errors import ParameterError
+from creepgroan.io._suggest import did_you_mean as _did_you_mean
+from creepgroan.io._suggest import type_name as _type_name
+from creepgroan.io._suggest import unknown as _unknown
 from creepgroan.io.units import convert
 from creepgroan.models import Schedule
 
@@ -157,23 +159,6 @@ class ManoeuvreFile:
     title: str
     source: str
     text: str
-
-
-def _did_you_mean(word: str, choices: Sequence[str]) -> str:
-    match = difflib.get_close_matches(word, list(choices), n=1)
-    return f'; did you mean "{match[0]}"?' if match else ""
-
-
-def _unknown(where: str, word: str, kind: str, choices: Sequence[str]) -> ParameterError:
-    return ParameterError(
-        where, f"unknown {kind}{_did_you_mean(word, choices)} (allowed: {', '.join(choices)})"
-    )
-
-
-def _type_name(value: Any) -> str:
-    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(
-        type(value), repr(value)
-    )
 
 
 def _check_tree(tree: Mapping[str, Any]) -> None:

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import difflib
 import re
 import tomllib
 import warnings
@@ -58,6 +57,9 @@ import tomli_w
 
 from creepgroan.errors import ParameterError
 from creepgroan.friction import FRICTION_LAWS, FrictionLaw
+from creepgroan.io._suggest import did_you_mean as _did_you_mean
+from creepgroan.io._suggest import type_name as _type_name
+from creepgroan.io._suggest import unknown as _unknown
 from creepgroan.io.units import KEY_UNITS, KeyUnit, convert, convert_key
 from creepgroan.models import (
     STRUCTURES,
@@ -135,23 +137,6 @@ def _section_keys(section: str) -> tuple[str, ...] | None:
         "brake": _BRAKE_KEYS,
         "operating": _OPERATING_KEYS,
     }[section]
-
-
-def _did_you_mean(word: str, choices: Sequence[str]) -> str:
-    match = difflib.get_close_matches(word, list(choices), n=1)
-    return f'; did you mean "{match[0]}"?' if match else ""
-
-
-def _unknown(where: str, word: str, kind: str, choices: Sequence[str]) -> ParameterError:
-    return ParameterError(
-        where, f"unknown {kind}{_did_you_mean(word, choices)} (allowed: {', '.join(choices)})"
-    )
-
-
-def _type_name(value: Any) -> str:
-    return {dict: "a table", list: "an array", str: "a string", bool: "a boolean"}.get(
-        type(value), repr(value)
-    )
 
 
 # --------------------------------------------------------------------------- checks
