@@ -21,7 +21,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from creepgroan.errors import ParameterError
-from creepgroan.plot.simulation import SLIP_COLOR, STICK_COLOR
+from creepgroan.plot.simulation import SLIP_COLOR, STICK_COLOR, draw_spectrogram
 from creepgroan.signals.stft import spectrogram
 
 __all__ = ["default_window_length", "plot_ramp"]
@@ -165,34 +165,14 @@ def plot_ramp(
         t0=t[0],
         units="rad",
     )
-    amp = spec.values
-    peak = float(np.max(amp)) if amp.size else 0.0
-    with np.errstate(divide="ignore"):
-        db = 20.0 * np.log10(amp / peak) if peak > 0 else np.zeros_like(amp)
-    f = spec["frequency"].values
-    ts = spec["time"].values
-    df = f[1] - f[0] if f.size > 1 else 1.0
-    dt = ts[1] - ts[0] if ts.size > 1 else window_length
-    image = ax_s.imshow(
-        db,
-        origin="lower",
-        aspect="auto",
-        interpolation="nearest",
-        extent=(ts[0] - dt / 2, ts[-1] + dt / 2, f[0] - df / 2, f[-1] + df / 2),
-        vmin=-abs(dynamic_range),
-        vmax=0.0,
-        cmap="viridis",
-    )
-    cbar = fig.colorbar(image, ax=ax_s, pad=0.01)
-    cbar.set_label(f"amplitude [dB re {peak:.3g} rad]")
-    ax_s.set_ylim(0.0, min(max_frequency, fs_q / 2.0))
-    ax_s.set_ylabel("frequency $f$ [Hz]")
-    ax_s.set_xlabel("time $t$ [s]")
-    ax_s.set_xlim(t[0], t[-1])
-    ax_s.set_title(
-        f"STFT of the torsion oscillation, Hamming window {spec.attrs['window_length']:.3g} s, "
-        f"overlap {spec.attrs['overlap']:.0%}",
-        fontsize="medium",
+    draw_spectrogram(
+        fig,
+        ax_s,
+        spec,
+        dynamic_range=dynamic_range,
+        max_frequency=min(max_frequency, fs_q / 2.0),
+        time_range=(t[0], t[-1]),
+        title="STFT of the torsion oscillation",
     )
     name = str(ds.attrs.get("model_name", "")).strip()
     fixed_units = _UNITS[result.fixed_quantity]

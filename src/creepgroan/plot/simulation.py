@@ -455,34 +455,14 @@ def plot_spectrogram(
         handles.append(Line2D([], [], color=color, label=_SYMBOLS.get(name, name)))
     ax_t.legend(handles=handles, loc="upper left", fontsize="small")
 
-    amp = spec.values
-    peak = float(np.max(amp)) if amp.size else 0.0
-    with np.errstate(divide="ignore"):
-        db = 20.0 * np.log10(amp / peak) if peak > 0 else np.zeros_like(amp)
-    f = spec["frequency"].values
-    ts = spec["time"].values
-    df = f[1] - f[0] if f.size > 1 else 1.0
-    dt = ts[1] - ts[0] if ts.size > 1 else window_length
-    image = ax_s.imshow(
-        db,
-        origin="lower",
-        aspect="auto",
-        interpolation="nearest",
-        extent=(ts[0] - dt / 2, ts[-1] + dt / 2, f[0] - df / 2, f[-1] + df / 2),
-        vmin=-abs(dynamic_range),
-        vmax=0.0,
-        cmap="viridis",
-    )
-    cbar = fig.colorbar(image, ax=ax_s, pad=0.01)
-    cbar.set_label(f"amplitude [dB re {peak:.3g} rad]")
-    ax_s.set_ylim(0.0, min(max_frequency, fs_q / 2.0))
-    ax_s.set_ylabel("frequency $f$ [Hz]")
-    ax_s.set_xlabel("time $t$ [s]")
-    ax_s.set_xlim(t[0], t[-1])
-    ax_s.set_title(
-        f"STFT, Hamming window {spec.attrs['window_length']:.3g} s, "
-        f"overlap {spec.attrs['overlap']:.0%}",
-        fontsize="medium",
+    draw_spectrogram(
+        fig,
+        ax_s,
+        spec,
+        dynamic_range=dynamic_range,
+        max_frequency=min(max_frequency, fs_q / 2.0),
+        time_range=(t[0], t[-1]),
+        title="STFT",
     )
     fig.suptitle(_title(ds, "spectrogram of the torsion angle"))
     return fig
@@ -529,3 +509,59 @@ def save_simulation_plots(
             fig.savefig(path, dpi=dpi)
             written.append(path)
     return written
+
+
+def draw_spectrogram(
+    fig: Figure,
+    ax,
+    spec,
+    *,
+    dynamic_range: float,
+    max_frequency: float,
+    time_range: tuple[float, float],
+    title: str,
+) -> None:
+    """Draw an STFT (``signals.stft.spectrogram`` output) in dB re its peak into ``ax``.
+
+    Parameters
+    ----------
+    spec : xarray.DataArray
+        Dims ``frequency`` [Hz] and ``time`` [s]; attributes ``window_length`` [s], ``overlap``.
+    dynamic_range : float
+        Shown range below the peak [dB].
+    max_frequency : float
+        Upper frequency limit [Hz].
+    time_range : (float, float)
+        Time axis limits [s].
+    title : str
+        Start of the axes title (window and overlap are appended).
+    """
+    amp = spec.values
+    peak = float(np.max(amp)) if amp.size else 0.0
+    with np.errstate(divide="ignore"):
+        db = 20.0 * np.log10(amp / peak) if peak > 0 else np.zeros_like(amp)
+    f = spec["frequency"].values
+    ts = spec["time"].values
+    df = f[1] - f[0] if f.size > 1 else 1.0
+    dt = ts[1] - ts[0] if ts.size > 1 else float(spec.attrs["window_length"])
+    image = ax.imshow(
+        db,
+        origin="lower",
+        aspect="auto",
+        interpolation="nearest",
+        extent=(ts[0] - dt / 2, ts[-1] + dt / 2, f[0] - df / 2, f[-1] + df / 2),
+        vmin=-abs(dynamic_range),
+        vmax=0.0,
+        cmap="viridis",
+    )
+    cbar = fig.colorbar(image, ax=ax, pad=0.01)
+    cbar.set_label(f"amplitude [dB re {peak:.3g} rad]")
+    ax.set_ylim(0.0, max_frequency)
+    ax.set_ylabel("frequency $f$ [Hz]")
+    ax.set_xlabel("time $t$ [s]")
+    ax.set_xlim(*time_range)
+    ax.set_title(
+        f"{title}, Hamming window {spec.attrs['window_length']:.3g} s, "
+        f"overlap {spec.attrs['overlap']:.0%}",
+        fontsize="medium",
+    )
