@@ -112,9 +112,11 @@ def test_groan_risk_converges_to_the_area_under_a_boundary_curve():
 # shaft damping (6.2)
 
 
-def test_damping_moves_both_critical_speeds_at_8_bar_down():
-    """Acceptance: the lead's numbers with the calibrated preset (thesis: 0.62 and 0.42 rad/s
-    measured without, 0.35 rad/s with damping material)."""
+def test_regression_guard_damping_moves_both_critical_speeds_at_8_bar_down():
+    """Regression guard: the one-point preset's own critical speeds, pinned so that a change
+    shows; they are model outputs, not measurements (the rig measured 0.62 and 0.42 rad/s
+    without, 0.35 rad/s with damping material: docs/validation.md compares). The physics
+    checked here is only the direction: damping lowers both critical speeds."""
     w23_a, w12_a = critical_speeds(MODEL, 8.0, bracket=(0.1, 1.0))
     damped = variant(MODEL, "shaft.damping", 2.5)
     w23_b, w12_b = critical_speeds(damped, 8.0, bracket=(0.1, 1.0))

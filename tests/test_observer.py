@@ -208,7 +208,9 @@ def test_thesis_gains_also_meet_the_acceptance(rig):
 
 
 def test_table_4_4_the_bristle_model_matches_the_observed_force_better(rig):
-    """The thesis' conclusion, on a record made by the bristle model: Coulomb fits worse."""
+    """Table 4.4's comparison, on SYNTHETIC data only: the record is made by the bristle
+    model, so the bristle model matching it better is expected by construction; this checks
+    the comparison machinery, not the thesis' conclusion (no measured record is available)."""
     model, _, noisy = rig
     coulomb = cg.load_preset("idealized-brake-coulomb")
     out = observe(noisy, model)

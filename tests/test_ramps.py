@@ -239,7 +239,9 @@ def test_speed_ramp_shows_the_reversed_hysteresis(idealized):
     r = ramp_experiment(idealized, "speed", 0.2, 0.8, 30.0, fixed=8.0)
     assert r.fixed_quantity == "pressure" and r.units == "rad/s"
     assert set(r.critical) == {"Omega_c23", "Omega_c12"}
-    assert r.hopf == pytest.approx(0.369, abs=0.002)  # docs/calibration.md
+    # Regression guard: the model's own Hopf speed (docs/calibration.md), not a measurement
+    # (the rig's Omega_c23 is 0.42 rad/s; docs/validation.md compares the two).
+    assert r.hopf == pytest.approx(0.369, abs=0.002)
     assert r.c23 <= r.hopf < r.c12  # start on the way down at or below the Hopf point
     assert r.hopf - r.c23 < 0.1
     assert r.hysteresis == pytest.approx(r.c12 - r.c23) and r.hysteresis > 0.1

@@ -74,7 +74,9 @@ def test_stability_changes_sign_with_load():
     [("idealized-brake", 0.2, 2.9), ("real-brake", 0.31, 2.0)],
 )
 def test_preset_pressure_area_is_the_documented_calibration(preset, speed, critical_pressure):
-    """docs/calibration.md: each rig's area puts its Hopf point at one measured p_c23."""
+    """Regression guard of the one-point calibration (docs/calibration.md): each rig's area
+    puts its Hopf point at the one measured p_c23 it was fitted on. It checks the
+    calibration was done as documented, not the model against a measurement."""
     model = load_preset(preset)
     area = calibrate_pressure_area(model, speed, critical_pressure)
     assert model.pressure_area == pytest.approx(area, rel=2e-3)

@@ -20,6 +20,7 @@ from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
 COMMANDS: dict[str, str] = {
     "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
+    "calibrate": "creepgroan.cli.calibrate",
     "countermeasure": "creepgroan.cli.countermeasure",
     "detect": "creepgroan.cli.detect",
     "fit-frf": "creepgroan.cli.fit_frf",

@@ -35,6 +35,8 @@ see :mod:`creepgroan.io.units`)::
     [operating]
     speed = 0.2                  # [rad/s], or {time = [..], value = [..]}
     pressure = 9.0               # [bar] (or normal_force [N]; exactly one)
+    [calibration]                # optional, free-form: how the values were fitted
+                                 # (written by creepgroan calibrate, kept as read)
 
 Sections the chosen model type does not use are ignored (but their keys are
 still checked for typos). Every problem is a
@@ -97,6 +99,7 @@ SECTIONS: tuple[str, ...] = (
     "friction",
     "brake",
     "operating",
+    "calibration",
 )
 
 _MODEL_KEYS = ("type", "friction")
@@ -125,9 +128,10 @@ def friction_keys() -> tuple[str, ...]:
 
 
 def _section_keys(section: str) -> tuple[str, ...] | None:
-    """Allowed keys of a section; None for the free-form ``[meta]``."""
+    """Allowed keys of a section; None for the free-form ``[meta]`` and ``[calibration]``."""
     return {
         "meta": None,
+        "calibration": None,
         "model": _MODEL_KEYS,
         "shaft": _SHAFT_KEYS,
         "pad": _PAD_KEYS,
@@ -389,7 +393,10 @@ def parse_model(
     meta_name, notes = _meta(tree)
     if name is None:
         name = default_name if meta_name is None else meta_name
-    return BrakeModel(structure, friction, operating, area, name=name, notes=notes)
+    calibration = tree.get("calibration")
+    return BrakeModel(
+        structure, friction, operating, area, name=name, notes=notes, calibration=calibration
+    )
 
 
 # --------------------------------------------------------------------------- overrides
@@ -682,4 +689,6 @@ def dump_model(model: BrakeModel) -> str:
     if op.normal_force is not None:
         body["normal_force"] = op.normal_force.to_toml()
     tables.append(_table("[operating]", body))
+    if model.calibration:
+        tables.append(tomli_w.dumps({"calibration": model.calibration}))
     return "\n".join(tables)

@@ -69,6 +69,11 @@ class BrakeModel:
         when the load is given as a pressure.
     name : str
         A label (the preset name or file stem).
+    notes : dict
+        Free text of the model file's ``[meta]`` table.
+    calibration : dict or None
+        The model file's ``[calibration]`` table (how the values were fitted), kept
+        as read and written back; it does not enter the physics.
     """
 
     structure: Structure
@@ -77,6 +82,7 @@ class BrakeModel:
     pressure_area: float | None = None
     name: str = ""
     notes: dict[str, str] = field(default_factory=dict, compare=False)
+    calibration: dict | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.pressure_area is not None:

@@ -51,7 +51,7 @@ import numpy as np
 from numba import njit
 
 TWO_PI = 2.0 * math.pi
-G_FLOOR = 1e-12  # [N] floor of the Stribeck force g = N mu(v), keeps N = 0 finite
+G_FLOOR = 1e-3  # [N] floor of the Stribeck force g = N mu(v): N = 0 (free sliding) stays solvable
 
 # Indices into the layout array ``si``.
 NM, LAW, OFF_A, OFF_BF, OFF_BA, OFF_C, OFF_P, OFF_ST, N_ST, OFF_SV, OFF_FT, N_FT, OFF_FV = range(13)

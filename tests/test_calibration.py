@@ -1,0 +1,135 @@
+"""Calibration on critical points: recovery of hidden parameters, intervals, CLI, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import creepgroan as cg
+from creepgroan.cli.main import main
+from creepgroan.identify.boundaries import model_boundary
+from creepgroan.identify.calibration import ParameterSpace, calibrate, predict_points
+from creepgroan.io.calibration_points import CalibrationPoint, read_calibration_points
+
+PRESET = cg.load_preset("idealized-brake")
+#: The hidden truth: a rig whose area and Stribeck velocity differ from the preset's.
+TRUTH = {"brake.pressure_area": 2.826e-3 * 1.25, "friction.stribeck_velocity": 0.025 * 0.8}
+
+
+def _truth_model():
+    space = ParameterSpace(PRESET, list(TRUTH))
+    return space.model_at(list(TRUTH.values()))
+
+
+def _points(model, specs):
+    out = []
+    for k, (boundary, speed, load, ramp) in enumerate(specs):
+        probe = CalibrationPoint(boundary, speed, load, "pressure", ramp, label=f"row {k}")
+        value = model_boundary(model, probe, rel_tol=1e-7)
+        if ramp == "speed":
+            speed = value
+        else:
+            load = value
+        out.append(CalibrationPoint(boundary, speed, load, "pressure", ramp, label=f"row {k}"))
+    return out
+
+
+def test_recovers_hidden_parameters_and_predicts_held_out_points():
+    """Points from the tool's own boundary solvers at a hidden parameter set: the fit from
+    the preset's values recovers it within 2 % and predicts points it was not fitted on."""
+    truth = _truth_model()
+    fit_specs = [
+        ("II/III", 0.1, 3.0, "load"),
+        ("II/III", 0.2, 3.0, "load"),
+        ("II/III", 0.3, 3.0, "load"),
+        ("II/III", 0.5, 8.0, "speed"),
+    ]
+    points = _points(truth, fit_specs)
+    result = calibrate(PRESET, points, list(TRUTH))
+    for key, value in TRUTH.items():
+        i = result.keys.index(key)
+        assert result.estimate[i] == pytest.approx(value, rel=0.02), key
+        assert result.start[i] != pytest.approx(value, rel=0.1)  # it had to move
+    assert np.max(np.abs(result.residuals)) < 1e-4
+    assert np.all(np.abs(result.loo_error) < 0.03)
+    held_out = _points(truth, [("II/III", 0.4, 3.0, "load"), ("I/II", 0.2, 3.0, "load")])
+    pred = predict_points(result.model, held_out)
+    meas = np.array([p.measured for p in held_out])
+    np.testing.assert_allclose(pred, meas, rtol=0.03)
+
+
+def test_intervals_cover_the_truth_with_noisy_points():
+    """Gauss-Newton intervals from noisy points contain the hidden values; correlated
+    parameters are flagged."""
+    truth = _truth_model()
+    specs = [("II/III", w, 3.0, "load") for w in (0.08, 0.12, 0.2, 0.3, 0.45)]
+    points = _points(truth, specs)
+    rng = np.random.default_rng(3)
+    noisy = [
+        CalibrationPoint(p.boundary, p.speed, p.load * (1 + 0.01 * rng.standard_normal()),
+                         label=p.label)
+        for p in points
+    ]  # fmt: skip
+    result = calibrate(PRESET, noisy, list(TRUTH), leave_one_out=False)
+    for key, value in TRUTH.items():
+        i = result.keys.index(key)
+        assert result.lower[i] < value < result.upper[i], key
+    assert result.correlation.shape == (2, 2)
+    assert result.correlation[0, 0] == pytest.approx(1.0)
+
+
+def test_calibrated_file_loads_and_keeps_its_record(tmp_path, capsys):
+    csv = tmp_path / "points.csv"
+    csv.write_text(
+        "boundary,speed [rad/s],pressure [bar],source\n"
+        "II/III,0.2,2.9,thesis 4.2\nII/III,0.1,3.4,made up\n"
+    )
+    out = tmp_path / "cal.toml"
+    code = main(["calibrate", "idealized-brake", str(csv), "--free", "brake.pressure_area",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "p_c23 at 0.2 rad/s" in text and "brake.pressure_area" in text
+    model = cg.load_model(out)
+    assert model.calibration["free"] == ["brake.pressure_area"]
+    assert len(model.calibration["points"]) == 2
+    again = cg.loads_model(cg.dump_model(model))
+    assert again.calibration == model.calibration
+    assert cg.stability(model, speed=0.2, pressure=9.0).max_real_eigenvalue > 0
+
+
+def test_points_csv_units_and_overrides(tmp_path):
+    csv = tmp_path / "p.csv"
+    csv.write_text(
+        "boundary,speed [rpm],pressure [MPa],ramp,set\n"
+        "II/III,1.9098593171,0.29,pressure,\n"
+        "I/II,6,0.8,speed,shaft.damping=2.5\n"
+    )
+    pts = read_calibration_points(csv)
+    assert pts[0].speed == pytest.approx(0.2) and pts[0].load == pytest.approx(2.9)
+    assert pts[1].ramp == "speed" and pts[1].overrides == ("shaft.damping=2.5",)
+    assert pts[1].quantity == "Omega_c12"
+
+
+@pytest.mark.parametrize(
+    ("rows", "args", "where"),
+    [
+        ("II/III,0.2,2.9\n", ["--free", "friction.mu_statik"], "--free friction.mu_statik"),
+        ("II/III,0.2,2.9\n", ["--free", "model.type"], "--free model.type"),
+        ("II/III,-0.2,2.9\n", ["--free", "brake.pressure_area"], "row 2: speed"),
+        ("II/III,0.2,2.9\n", [], "POINTS"),
+        ("II/III,0.2,2.9\nII/III,0.3,3\n", ["--model-coulomb"], "row 2"),
+    ],
+)
+def test_bad_input_is_one_error_line(tmp_path, capsys, rows, args, where):
+    csv = tmp_path / "p.csv"
+    csv.write_text("boundary,speed [rad/s],pressure [bar]\n" + rows)
+    model = "idealized-brake"
+    if args == ["--model-coulomb"]:
+        model, args = "idealized-brake-coulomb", ["--free", "friction.mu_static"]
+    out = tmp_path / "o.toml"
+    code = main(["calibrate", model, str(csv), *args, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith("error: ") and where in err[0]
+    assert not out.exists()
