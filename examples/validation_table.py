@@ -87,7 +87,7 @@ def _loo(model, name: str) -> float:
 def _pct(model_value: float, measured: float) -> str:
     if not math.isfinite(model_value):
         return "none"
-    return f"{100 * (model_value - measured) / measured:+.0f} %"
+    return f"{100 * (model_value - measured) / measured + 0.0:+.0f} %"
 
 
 def rows_for(rig_name: str) -> list[str]:
@@ -121,7 +121,7 @@ def rows_for(rig_name: str) -> list[str]:
     cells = []
     for m in models.values():
         c = find_stick_slip_cycle(m, speed=w, pressure=p)
-        cells.append(f"{c.frequency:.3g} Hz ({_pct(c.frequency, f_meas)})" if c.exists else "none")
+        cells.append(f"{c.frequency:.4g} Hz ({_pct(c.frequency, f_meas)})" if c.exists else "none")
     lines.append(
         f"| stick-slip frequency at {w:g} rad/s, {p:g} bar | {f_meas:g} Hz | {src} | "
         + " | ".join(cells)
@@ -163,7 +163,7 @@ def _trend(values, unit: str, falls: bool) -> str:
     d = np.diff(v)
     word = "falls" if np.all(d < 0) else ("rises" if np.all(d > 0) else "not monotone")
     ok = (word == "falls") == falls and word != "not monotone"
-    text = " -> ".join(f"{x:.3g}" for x in v)
+    text = " -> ".join(f"{x:.4g}" for x in v)
     return f"{text} {unit}: {word} ({'agrees' if ok else 'differs'})"
 
 

@@ -20,7 +20,7 @@ def one_line_error(capsys) -> str:
 def test_presets_lists_one_line_per_preset(capsys):
     assert main(["presets"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == len(list_presets()) == 5
+    assert len(lines) == len(list_presets()) == 7
     for line, name in zip(lines, list_presets(), strict=True):
         info = preset_summary(name)
         assert line.split()[:3] == [name, info["type"], info["friction"]]

@@ -30,6 +30,10 @@ from creepgroan.signals.derivative import (
 from creepgroan.signals.events import detect, segment_stick_slip
 from creepgroan.signals.stickslip import stick_segments, summarize
 
+# The Coulomb preset now has its own area (calibrated on its I/II boundary); these checks
+# were written for the bristle rig's area and keep it.
+BRISTLE_AREA = ["brake.pressure_area=2.826e-3"]
+
 FS = 20_000.0
 T = np.arange(0, 0.5, 1 / FS)
 
@@ -92,7 +96,10 @@ def test_noise_estimate_recovers_the_added_white_noise():
 
 def test_torsion_rate_of_a_dataset_records_the_filter():
     sim = creepgroan.simulate(
-        creepgroan.load_preset("idealized-brake-coulomb"), 0.1, speed=0.1, pressure=9.0
+        creepgroan.resolve_model("idealized-brake-coulomb", BRISTLE_AREA),
+        0.1,
+        speed=0.1,
+        pressure=9.0,
     )
     rate = torsion_rate(sim)
     assert rate.attrs["units"] == "rad/s" and rate.attrs["delay"] == 0.0
@@ -173,7 +180,7 @@ def test_a_decaying_run_has_no_event():
 
 def test_coulomb_transitions_and_break_away_impulse():
     """Noise-free Coulomb 2-DOF: stick phases as simulated; the pad jumps by (mu_s - mu_d) N / m."""
-    model = creepgroan.load_preset("idealized-brake-coulomb")
+    model = creepgroan.resolve_model("idealized-brake-coulomb", BRISTLE_AREA)
     sim = creepgroan.simulate(model, 0.3, speed=0.1, pressure=9.0)
     seg = segment_stick_slip(sim, radius=model.structure.shaft.radius)
     truth = stick_segments(sim.stick.values, sim.time.values, min_samples=10)

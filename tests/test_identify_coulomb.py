@@ -19,19 +19,23 @@ from creepgroan.io.synthetic import add_noise
 from creepgroan.plot.measurements import plot_coulomb_identification
 from creepgroan.signals.stickslip import stick_segments
 
+# The Coulomb preset now has its own area (calibrated on its I/II boundary); these checks
+# were written for the bristle rig's area and keep it.
+BRISTLE_AREA = ["brake.pressure_area=2.826e-3"]
+
 SPEED, PRESSURE = 0.1, 9.0  # rad/s, bar: the idealized rig groans (Coulomb, region II/III)
 MU_S, MU_D = 0.3375, 0.325  # idealized-brake-coulomb (thesis 4.1: mu_s - mu_d = 0.0125)
 
 
 @pytest.fixture(scope="module")
 def one_dof():
-    model = resolve_model("idealized-brake-coulomb", ["model.type=one-dof"])
+    model = resolve_model("idealized-brake-coulomb", ["model.type=one-dof", *BRISTLE_AREA])
     return model, creepgroan.simulate(model, 0.5, speed=SPEED, pressure=PRESSURE)
 
 
 @pytest.fixture(scope="module")
 def two_dof():
-    model = creepgroan.load_preset("idealized-brake-coulomb")
+    model = resolve_model("idealized-brake-coulomb", BRISTLE_AREA)
     return model, creepgroan.simulate(model, 0.5, speed=SPEED, pressure=PRESSURE)
 
 
@@ -112,7 +116,7 @@ def test_two_dof_rig_model(two_dof):
 
 
 def test_identification_needs_stick_slip():
-    model = creepgroan.load_preset("idealized-brake-coulomb")
+    model = resolve_model("idealized-brake-coulomb", BRISTLE_AREA)
     sim = creepgroan.simulate(model, 0.3, speed=0.3, pressure=9.0)  # slides steadily
     with pytest.raises(ParameterError, match=r"slip arc|cycle"):
         identify_coulomb(sim, model)

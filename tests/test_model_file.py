@@ -494,6 +494,23 @@ EXPECTED = {
 }
 
 
+def _calibrated(base: str, name: str) -> dict:
+    """A calibrated preset: its base's thesis values, the fitted ones from its record."""
+    import tomllib
+
+    from creepgroan.io.presets import preset_text
+
+    fitted = tomllib.loads(preset_text(name))["calibration"]["parameters"]
+    names = {"friction.mu_static": "mu_s", "friction.stribeck_velocity": "v_s"}
+    e = dict(EXPECTED[base])
+    e.update({names[k]: v["estimate"] for k, v in fitted.items() if k in names})
+    return e
+
+
+for _base in ("idealized-brake", "real-brake"):
+    EXPECTED[f"{_base}-calibrated"] = _calibrated(_base, f"{_base}-calibrated")
+
+
 def test_the_expected_presets_ship():
     assert sorted(EXPECTED) == list_presets()
 

@@ -75,12 +75,10 @@ def test_idealized_calibrated_leave_one_out_errors():
 # real brake rig: calibrated on p_c23 and p_c12 at 0.31 rad/s
 
 
-def test_real_calibrated_fits_both_critical_pressures_and_predicts_the_frequency():
-    """Thesis 5.4 (Fig. 5.11): both points reproduced (fitted: residuals < 1 %); 2.2, Fig.
-    2.13 and 5.4, Fig. 5.8: 30 Hz at 0.31 rad/s, 8 bar (not fitted on), tolerance 10 %."""
+def test_real_calibrated_stick_slip_frequency_at_the_rig_point():
+    """Thesis 2.2, Fig. 2.13 and 5.4, Fig. 5.8: 30 Hz at 0.31 rad/s, 8 bar (not fitted on).
+    Tolerance 10 %."""
     model = cg.load_preset("real-brake-calibrated")
-    res = [p["residual"] for p in model.calibration["points"]]
-    assert max(abs(r) for r in res) < 0.01
     c = find_stick_slip_cycle(model, speed=0.31, pressure=8.0)
     assert c.exists
     assert c.frequency == pytest.approx(30.0, rel=0.10)

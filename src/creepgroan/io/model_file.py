@@ -99,8 +99,10 @@ SECTIONS: tuple[str, ...] = (
     "friction",
     "brake",
     "operating",
-    "calibration",
 )
+#: The optional free-form record of how the values were fitted (``creepgroan calibrate``),
+#: kept as read and written back last; not a section of the model itself.
+CALIBRATION = "calibration"
 
 _MODEL_KEYS = ("type", "friction")
 _SHAFT_KEYS = ("inertia", "stiffness", "damping", "radius")
@@ -128,10 +130,9 @@ def friction_keys() -> tuple[str, ...]:
 
 
 def _section_keys(section: str) -> tuple[str, ...] | None:
-    """Allowed keys of a section; None for the free-form ``[meta]`` and ``[calibration]``."""
+    """Allowed keys of a section; None for the free-form ``[meta]``."""
     return {
         "meta": None,
-        "calibration": None,
         "model": _MODEL_KEYS,
         "shaft": _SHAFT_KEYS,
         "pad": _PAD_KEYS,
@@ -149,6 +150,8 @@ def _section_keys(section: str) -> tuple[str, ...] | None:
 def _check_tree(tree: Mapping[str, Any]) -> None:
     """Unknown sections and keys anywhere in the file, whether the model uses them or not."""
     for section, body in tree.items():
+        if section == CALIBRATION and isinstance(body, dict):
+            continue
         if section not in SECTIONS:
             if not isinstance(body, dict | list):
                 raise ParameterError(
@@ -393,7 +396,7 @@ def parse_model(
     meta_name, notes = _meta(tree)
     if name is None:
         name = default_name if meta_name is None else meta_name
-    calibration = tree.get("calibration")
+    calibration = tree.get(CALIBRATION)
     return BrakeModel(
         structure, friction, operating, area, name=name, notes=notes, calibration=calibration
     )
@@ -690,5 +693,5 @@ def dump_model(model: BrakeModel) -> str:
         body["normal_force"] = op.normal_force.to_toml()
     tables.append(_table("[operating]", body))
     if model.calibration:
-        tables.append(tomli_w.dumps({"calibration": model.calibration}))
+        tables.append(tomli_w.dumps({CALIBRATION: model.calibration}))
     return "\n".join(tables)
