@@ -133,3 +133,22 @@ def test_bad_input_is_one_error_line(tmp_path, capsys, rows, args, where):
     assert code == 2
     assert len(err) == 1 and err[0].startswith("error: ") and where in err[0]
     assert not out.exists()
+
+
+def test_points_from_a_ramp_result(tmp_path):
+    """`--from-ramps` reads the critical values that `creepgroan ramp --out` stores."""
+    import xarray as xr
+
+    from creepgroan.io.calibration_points import points_from_ramps
+
+    ds = xr.Dataset(
+        {"p_c23": ((), 2.9), "p_c12": ((), 2.3), "hysteresis": ((), 0.6)},
+        attrs={"ramp.quantity": "pressure", "ramp.fixed": 0.2, "ramp.fixed_quantity": "speed"},
+    )
+    path = tmp_path / "ramp.nc"
+    cg.write_netcdf(ds, path)
+    pts = sorted(points_from_ramps([str(path)]), key=lambda p: p.boundary)
+    assert [(p.boundary, p.speed, p.load, p.ramp) for p in pts] == [
+        ("I/II", 0.2, 2.3, "load"),
+        ("II/III", 0.2, 2.9, "load"),
+    ]

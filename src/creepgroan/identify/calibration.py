@@ -296,11 +296,12 @@ def _fit(
         jac = jac + np.outer(r_new - r - jac @ step, step) / float(step @ step)
         fresh = False
         if c_new < cost:
-            converged = cost - c_new < 1e-10 * cost or np.max(np.abs(step)) < 1e-7
+            # the I/II boundaries are bisected to BOUNDARY_TOL: smaller gains are noise
+            converged = cost - c_new < 1e-6 * cost or np.max(np.abs(step)) < 1e-6
             theta, r, cost = t_new, r_new, c_new
             lam = max(lam / 5.0, 1e-9)
             if converged:
-                message = "relative reduction below 1e-10"
+                message = "relative reduction below 1e-6"
                 break
         else:
             lam *= 8.0
