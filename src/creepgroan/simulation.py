@@ -14,9 +14,25 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
+from creepgroan.models.serialize import dump_model
+from creepgroan.solvers import _system
 from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
+from creepgroan.solvers.switch import solve_switch
+
+__all__ = [
+    "INITIAL_STATES",
+    "STICK_LOAD_FRACTION",
+    "InitialState",
+    "compile_model",
+    "initial_state",
+    "model_attributes",
+    "run_system",
+    "simulate",
+    "to_dataset",
+]
 
 #: The initial states ``simulate`` knows (``--initial``).
 INITIAL_STATES = ("stick", "equilibrium", "rest")
@@ -24,6 +40,8 @@ INITIAL_STATES = ("stick", "equilibrium", "rest")
 #: Fraction of the break-away force held by the ``stick`` initial state.
 STICK_LOAD_FRACTION = 0.999
 
+#: Units and long names of the Dataset variables the structure and the contact define; the
+#: friction law's internal states bring their own (``FrictionLaw.state_units``).
 _VARIABLES = {
     "torsion_angle": ("rad", "shaft torsion angle dtheta = Omega0 t - theta"),
     "torsion_rate": ("rad/s", "shaft torsion rate"),
@@ -32,13 +50,20 @@ _VARIABLES = {
     "pad_acceleration": ("m/s^2", "pad acceleration"),
     "friction_force": ("N", "friction force F_R"),
     "relative_velocity": ("m/s", "sliding velocity v = (Omega0 - dtheta_dot) r - xdot"),
-    "bristle_deflection": ("m", "mean bristle deflection z"),
-    "tip_elongation": ("m", "Prandtl-Tomlinson spring elongation"),
-    "slip_distance": ("m", "Prandtl-Tomlinson slip distance"),
     "speed": ("rad/s", "motor speed Omega0"),
     "normal_force": ("N", "normal force N"),
     "pressure": ("bar", "brake pressure"),
 }
+
+
+def _attributes(name: str, law) -> dict[str, str]:
+    """Units and long name of a Dataset variable: the table above, else the law's own."""
+    if name in _VARIABLES:
+        unit, long_name = _VARIABLES[name]
+    else:
+        i = law.state_names.index(name)
+        unit, long_name = law.state_units[i], law.state_long_names[i]
+    return {"units": unit, "long_name": long_name}
 
 
 @dataclass(frozen=True)
@@ -164,10 +189,10 @@ def simulate(
         solver = "switch-closed-form"
     else:
         solver = solver or DEFAULT_SOLVER
-        states = _run_smooth(system, init.state, times, duration, rtol, atol, progress, solver)
+        states = run_system(system, init.state, times, rtol, atol, progress, solver)
         stick = friction = None
         solver = solver.name
-    ds = _dataset(model, system, times, states, stick, friction, stick_tolerance)
+    ds = to_dataset(model, system, times, states, stick, friction, stick_tolerance)
     ds.attrs.update(
         {
             "initial": initial,
@@ -179,13 +204,52 @@ def simulate(
     return ds
 
 
-def _run_smooth(system, y0, times, duration, rtol, atol, progress, solver=None):
-    # Chunks of at most 1 s keep each kernel call's step budget independent of the
-    # duration; with a progress callback, finer chunks (at most 50) report progress.
-    n_chunks = int(np.ceil(duration / 1.0))
-    if progress is not None:
-        n_chunks = max(n_chunks, min(50, int(np.ceil(duration / 0.1))))
-    n_chunks = max(n_chunks, 1)
+def run_system(
+    system: CompiledSystem,
+    y0: np.ndarray,
+    times: np.ndarray,
+    rtol: float = 1e-8,
+    atol=None,
+    progress: Callable[[float], None] | None = None,
+    solver=None,
+    *,
+    duration: float | None = None,
+) -> np.ndarray:
+    """Integrate a smooth compiled system from ``y0`` at ``times[0] = 0`` and sample it.
+
+    Parameters
+    ----------
+    system : CompiledSystem
+        A system with a smooth friction law.
+    y0 : ndarray (n_states,)
+        Initial state at t = 0.
+    times : ndarray (k,)
+        Increasing output times [s] starting at 0.
+    rtol, atol, solver
+        As :func:`simulate`.
+    progress : callable, optional
+        Called with the fraction done (0..1) after each chunk.
+    duration : float, optional
+        End of the integration [s] (default ``times[-1]``).
+
+    Returns
+    -------
+    ndarray (k, n_states)
+        The states at ``times``.
+
+    Raises
+    ------
+    SolverError
+        When the integrator fails (:func:`creepgroan.solvers.smooth.raise_failure`).
+
+    Notes
+    -----
+    The run is cut into chunks of at most 1 s of simulated time: each kernel call's step
+    budget stays independent of the duration. The chunking, hence the result, does not
+    depend on whether ``progress`` is given; progress is reported once per chunk.
+    """
+    duration = float(times[-1]) if duration is None else float(duration)
+    n_chunks = max(int(np.ceil(duration / 1.0)), 1)
     edges = np.linspace(0.0, duration, n_chunks + 1)
     states = np.empty((times.size, system.n_states))
     y = y0
@@ -216,8 +280,6 @@ def _run_smooth(system, y0, times, duration, rtol, atol, progress, solver=None):
 
 
 def _run_switch(system, init, times, duration, rtol, progress):
-    from creepgroan.solvers.switch import solve_switch
-
     res = solve_switch(
         system.mechanics,
         system.law,
@@ -235,10 +297,32 @@ def _run_switch(system, init, times, duration, rtol, progress):
     return res.states, np.asarray(res.stick, dtype=bool), np.asarray(res.friction_force)
 
 
-def _dataset(model, system, times, states, stick, friction, stick_tolerance):
-    from creepgroan import __version__
-    from creepgroan.solvers import _system
+def to_dataset(
+    model: BrakeModel,
+    system: CompiledSystem,
+    times: np.ndarray,
+    states: np.ndarray,
+    stick: np.ndarray | None = None,
+    friction: np.ndarray | None = None,
+    stick_tolerance: float = 0.01,
+) -> xr.Dataset:
+    """The simulation Dataset (``docs/dataset-schema.md``) of sampled states.
 
+    Parameters
+    ----------
+    model : BrakeModel
+        The model (its attributes and TOML go into the Dataset's attributes).
+    system : CompiledSystem
+        The compiled system that produced ``states``.
+    times : ndarray (k,)
+        Sample times [s].
+    states : ndarray (k, n_states)
+    stick, friction : ndarray (k,), optional
+        Set-valued laws: the switch method's stick flags and constraint forces; smooth
+        laws leave them None (stick is then ``|v| < stick_tolerance r |Omega0|``).
+    stick_tolerance : float
+        See :func:`simulate`.
+    """
     mech, law = system.mechanics, system.law
     n = times.size
     fr = np.empty(n)
@@ -277,11 +361,7 @@ def _dataset(model, system, times, states, stick, friction, stick_tolerance):
     if model.operating.pressure is not None:
         data["pressure"] = model.operating.pressure(times)
     ds = xr.Dataset(
-        {
-            k: ("time", v, {"units": _VARIABLES[k][0], "long_name": _VARIABLES[k][1]})
-            for k, v in data.items()
-            if k != "stick"
-        },
+        {k: ("time", v, _attributes(k, law)) for k, v in data.items() if k != "stick"},
         coords={"time": ("time", times, {"units": "s", "long_name": "time"})},
     )
     ds["stick"] = ("time", data["stick"], {"long_name": "contact sticks"})
@@ -292,8 +372,6 @@ def _dataset(model, system, times, states, stick, friction, stick_tolerance):
 
 def model_attributes(model: BrakeModel) -> dict:
     """Flat ``section.key`` attributes of a model (scalar parameters), plus its TOML."""
-    from creepgroan.io.model_file import dump_model
-
     attrs = {
         "model_name": model.name,
         "structure": model.structure.kind,

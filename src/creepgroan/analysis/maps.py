@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq
 
+from creepgroan._version import __version__
 from creepgroan.analysis.limit_cycle import (
     REGION_FAILED,
     REGION_NAMES,
@@ -44,6 +45,8 @@ from creepgroan.analysis.limit_cycle import (
 from creepgroan.analysis.stability import max_real_eigenvalues
 from creepgroan.errors import CreepgroanError, ParameterError
 from creepgroan.models import BAR, BrakeModel, Schedule
+from creepgroan.models.serialize import dump_model
+from creepgroan.simulation import model_attributes
 from creepgroan.solvers.smooth import CompiledSystem
 
 LOAD_KINDS = ("pressure", "normal_force")
@@ -376,9 +379,6 @@ def _failed_line(n: int, why: str) -> dict:
 
 def fingerprint(model: BrakeModel, grid: MapGrid, options: MapOptions) -> str:
     """A digest of everything a map depends on (resuming needs the same one)."""
-    from creepgroan import __version__
-    from creepgroan.io.model_file import dump_model
-
     payload = {
         "version": __version__,
         "model": dump_model(model),
@@ -530,9 +530,6 @@ def assemble(
     model: BrakeModel, grid: MapGrid, options: MapOptions, parts: list[dict]
 ) -> xr.Dataset:
     """The map Dataset from its tiles (in tile order)."""
-    from creepgroan import __version__
-    from creepgroan.simulation import model_attributes
-
     cat = {k: np.concatenate([p[k] for p in parts]) for k in (*_CELL_VARS, *_LINE_VARS)}
     load = grid.load_kind
     dims = ("speed", load)

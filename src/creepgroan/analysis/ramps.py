@@ -54,21 +54,34 @@ import scipy.ndimage
 import xarray as xr
 from scipy.optimize import brentq
 
+from creepgroan.analysis.stability import max_real_eigenvalue
 from creepgroan.errors import ParameterError
 from creepgroan.models import BAR, BrakeModel, Schedule
+from creepgroan.models.serialize import dump_model
+from creepgroan.signals.groan import (
+    MIN_DURATION_WINDOWS,
+    detect_groan,
+    groan_envelope,
+    transitions,
+    window_samples,
+)
+from creepgroan.simulation import simulate
 
 __all__ = [
     "DISTURBANCE_STEP",
+    "MIN_DURATION_WINDOWS",
     "QUANTITIES",
     "RampResult",
     "Transition",
     "detect_groan",
+    "disturbed_schedule",
     "groan_envelope",
     "ramp_experiment",
     "ramp_schedule",
     "stick_slip_reference",
     "torsion_equilibrium",
     "transitions",
+    "window_samples",
 ]
 
 #: Ramped quantities: unit, symbol of the critical values, long name.
@@ -83,146 +96,6 @@ DISTURBANCE_STEP = 0.002
 
 #: Default window of the envelope, in shaft periods ``2 pi / omega0``.
 WINDOW_PERIODS = 4.0
-
-#: Default shortest pause or burst of groan, in windows.
-MIN_DURATION_WINDOWS = 5.0
-
-
-# ---------------------------------------------------------------------------------------------
-# detection on plain arrays
-
-
-def _window_samples(window: float, sample_rate: float) -> int:
-    n = round(window * sample_rate)
-    if n < 3:
-        raise ParameterError(
-            "window", f"{window:g} s is fewer than 3 samples at {sample_rate:g} Hz"
-        )
-    return n | 1  # odd: a centred window
-
-
-def groan_envelope(oscillation, sample_rate: float, window: float) -> np.ndarray:
-    """Peak-to-peak value of an oscillation over a centred sliding window.
-
-    Parameters
-    ----------
-    oscillation : array_like, shape (n,)
-        The equilibrium-free signal, e.g. ``dtheta - dtheta_eq`` [u], uniformly sampled.
-    sample_rate : float
-        [Hz].
-    window : float
-        Window length [s] (rounded to an odd number of samples, at least 3); a few periods of
-        the oscillation.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n,)
-        ``max - min`` over the window centred on each sample [u] (the window is clipped at the
-        ends of the record).
-    """
-    x = np.asarray(oscillation, dtype=float)
-    if x.ndim != 1:
-        raise ParameterError("oscillation", f"expected a 1-d signal, got shape {x.shape}")
-    if x.size == 0:
-        return x.copy()
-    n = _window_samples(window, sample_rate)
-    hi = scipy.ndimage.maximum_filter1d(x, n, mode="nearest")
-    lo = scipy.ndimage.minimum_filter1d(x, n, mode="nearest")
-    return hi - lo
-
-
-def detect_groan(
-    oscillation,
-    stick,
-    reference,
-    sample_rate: float,
-    window: float,
-    threshold: float = 0.3,
-    min_duration: float | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Flag the samples in creep groan.
-
-    Groan = stick samples inside the centred window AND the envelope (:func:`groan_envelope`)
-    above ``threshold * reference``; the result is then eroded by one window (a minimum
-    filter), which takes back the half window the centred filters add on each side. Last,
-    pauses shorter than ``min_duration`` inside groan are bridged and bursts of groan shorter
-    than it dropped (the flicker of a dying stick-slip cycle near the I/II boundary).
-
-    Parameters
-    ----------
-    oscillation : array_like, shape (n,)
-        ``dtheta - dtheta_eq`` [rad].
-    stick : array_like of bool, shape (n,)
-        The stick flag.
-    reference : float or array_like, shape (n,)
-        Stick-slip peak-to-peak scale [rad] (:func:`stick_slip_reference`).
-    sample_rate : float
-        [Hz].
-    window : float
-        [s].
-    threshold : float, default 0.3
-        Fraction of ``reference`` the envelope must exceed, in (0, 1].
-    min_duration : float, optional
-        Shortest pause or burst kept [s]; default :data:`MIN_DURATION_WINDOWS` windows.
-
-    Returns
-    -------
-    groan : numpy.ndarray of bool, shape (n,)
-    envelope : numpy.ndarray, shape (n,)
-        Peak-to-peak envelope [rad].
-    """
-    if not 0.0 < threshold <= 1.0:
-        raise ParameterError("threshold", f"must lie in (0, 1], got {threshold!r}")
-    x = np.asarray(oscillation, dtype=float)
-    flag = np.asarray(getattr(stick, "values", stick))
-    flag = flag > 0.5 if np.issubdtype(flag.dtype, np.floating) else flag.astype(bool)
-    if flag.shape != x.shape:
-        raise ParameterError(
-            "stick", f"must have the shape of the oscillation {x.shape}, got {flag.shape}"
-        )
-    ref = np.broadcast_to(np.asarray(reference, dtype=float), x.shape)
-    envelope = groan_envelope(x, sample_rate, window)
-    if x.size == 0:
-        return flag.copy(), envelope
-    n = _window_samples(window, sample_rate)
-    stick_near = scipy.ndimage.maximum_filter1d(flag.astype(np.uint8), n, mode="nearest") > 0
-    raw = stick_near & (envelope > threshold * ref)
-    groan = scipy.ndimage.minimum_filter1d(raw.astype(np.uint8), n, mode="nearest") > 0
-    if min_duration is None:
-        min_duration = MIN_DURATION_WINDOWS * window
-    if min_duration < 0:
-        raise ParameterError("min_duration", f"must be >= 0 s, got {min_duration!r}")
-    m = round(min_duration * sample_rate)
-    if m > 1:
-        groan = _drop_short_runs(groan, m, value=False)  # bridge short pauses first
-        groan = _drop_short_runs(groan, m, value=True)  # then drop short bursts
-    return groan, envelope
-
-
-def _drop_short_runs(flag: np.ndarray, m: int, value: bool) -> np.ndarray:
-    """Flip interior runs equal to ``value`` shorter than ``m`` samples (edge runs kept)."""
-    out = flag.copy()
-    edges = np.flatnonzero(flag[1:] != flag[:-1]) + 1
-    starts = np.concatenate(([0], edges))
-    stops = np.concatenate((edges, [flag.size]))
-    for k, (a, b) in enumerate(zip(starts, stops, strict=True)):
-        if flag[a] == value and b - a < m and 0 < k < starts.size - 1:
-            out[a:b] = not value
-    return out
-
-
-def transitions(time, flag) -> list[tuple[float, str]]:
-    """Changes of a groan flag: ``(time, "start" | "stop")`` in time order.
-
-    The time of a transition is that of the first sample in the new state; a flag already set
-    at the first sample gives no event.
-    """
-    t = np.asarray(time, dtype=float)
-    f = np.asarray(flag, dtype=bool)
-    if t.shape != f.shape:
-        raise ParameterError("time", f"must have the shape of the flag, got {t.shape}, {f.shape}")
-    idx = np.flatnonzero(f[1:] != f[:-1]) + 1
-    return [(float(t[i]), "start" if f[i] else "stop") for i in idx]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -278,7 +151,6 @@ def stick_slip_reference(model: BrakeModel, speed, normal_force) -> np.ndarray:
 
 
 def _max_real(model: BrakeModel, speed: float, force: float) -> float:
-    from creepgroan.analysis.stability import max_real_eigenvalue
 
     return max_real_eigenvalue(model, speed, force)
 
@@ -576,7 +448,7 @@ def _critical(quantity: str, events: list[Transition]) -> dict[str, Transition |
     return {f"{s}_c23": c23, f"{s}_c12": c12}
 
 
-def _disturbed(nominal: Schedule, duration: float, level: float, seed: int) -> Schedule:
+def disturbed_schedule(nominal: Schedule, duration: float, level: float, seed: int) -> Schedule:
     """``nominal(t) (1 + level xi(t))``, ``xi`` standard normal at knots every
     :data:`DISTURBANCE_STEP` (0 at t = 0, so the run starts on the equilibrium)."""
     if level == 0.0:
@@ -697,7 +569,7 @@ def ramp_experiment(
     omega0 = _shaft_frequency(model)
     if window is None:
         window = WINDOW_PERIODS * 2.0 * math.pi / omega0
-    _window_samples(window, sample_rate)  # validates
+    window_samples(window, sample_rate)  # validates
     duration = 2.0 * ramp_time + hold
     if duration * sample_rate > 5e7:
         raise ParameterError("sample_rate", "more than 5e7 samples; lower the sample rate")
@@ -722,9 +594,7 @@ def ramp_experiment(
         load_nominal = nominal
     load_kind = quantity if quantity != "speed" else fixed_quantity
     nominal_model = model.at(speed=speed_sched, **{load_kind: load_nominal})
-    load = _disturbed(load_nominal, duration, float(disturbance), int(seed))
-
-    from creepgroan.simulation import simulate
+    load = disturbed_schedule(load_nominal, duration, float(disturbance), int(seed))
 
     # A progress callback also makes ``simulate`` integrate in chunks, each with its own
     # step budget, so long ramps with stick-slip do not exhaust a single budget.
@@ -738,8 +608,6 @@ def ramp_experiment(
         progress=progress if progress is not None else _no_progress,
         **{load_kind: load},
     )
-    from creepgroan.io.model_file import dump_model
-
     ds.attrs["model_toml"] = dump_model(nominal_model)  # the noise is rebuilt from the seed
 
     t = ds["time"].values

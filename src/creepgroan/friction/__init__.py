@@ -1,9 +1,19 @@
 """Friction laws behind one interface (:class:`FrictionLaw`).
 
-``FRICTION_LAWS`` maps the model-file name of each law to its class.
+``FRICTION_LAWS`` maps the model-file name of each law to its class: a new law is a
+module with a :class:`FrictionLaw` subclass (the rules are in :mod:`creepgroan.friction._base`)
+and one entry here.
 """
 
-from creepgroan.friction._base import FrictionLaw, stribeck_curve
+from creepgroan.friction._base import (
+    KERNEL_BRISTLE,
+    KERNEL_DAHL,
+    KERNEL_KINETIC,
+    KERNEL_NONE,
+    KERNEL_TOMLINSON,
+    FrictionLaw,
+    stribeck_curve,
+)
 from creepgroan.friction.coulomb import Coulomb
 from creepgroan.friction.dahl import Dahl
 from creepgroan.friction.lugre import Bristle
@@ -17,6 +27,11 @@ FRICTION_LAWS: dict[str, type[FrictionLaw]] = {
 
 __all__ = [
     "FRICTION_LAWS",
+    "KERNEL_BRISTLE",
+    "KERNEL_DAHL",
+    "KERNEL_KINETIC",
+    "KERNEL_NONE",
+    "KERNEL_TOMLINSON",
     "Bristle",
     "Coulomb",
     "Dahl",

@@ -11,18 +11,30 @@ Rules for implementers
   (finite, in range) and raises :class:`~creepgroan.errors.ParameterError`
   with ``where = "friction.<key>"``; suspicious but legal combinations warn
   with :class:`~creepgroan.errors.SuspiciousParameterWarning`.
+* The fields are the law's ``[friction]`` keys in the model file (floats, SI); their
+  units, where the model file should accept a value with a unit, go into
+  :data:`creepgroan.io.units.KEY_UNITS` (a key without an entry reads plain numbers).
 * ``name`` is the key used in model files (``[model] friction = ...``);
-  ``kernel_id`` selects the compiled evaluation in
-  :mod:`creepgroan.solvers._system`, ``kernel_params()`` packs the fields in
-  the layout that kernel expects.
+  ``kernel_id`` (one of the ``KERNEL_*`` constants below) selects the compiled
+  evaluation in :mod:`creepgroan.solvers._system`, ``kernel_params()`` packs the
+  fields in the layout that kernel expects. A law with new force equations adds a
+  branch there (and its Jacobian); a law that is a new parameterisation of an
+  existing kernel only maps its fields in ``kernel_params()``.
 * ``n_states`` internal states live in the state vector of the model, never on
-  ``self`` (the bristle deflection of LuGre, the tip of Prandtl-Tomlinson).
+  ``self`` (the bristle deflection of LuGre, the tip of Prandtl-Tomlinson). Each
+  has a name (``state_names``: the simulation Dataset's variable), a unit
+  (``state_units``), a long name (``state_long_names``) and a typical magnitude
+  under a given force (``state_scales``: the integrators' absolute tolerances).
 * ``set_valued`` laws (Coulomb, Stribeck) have an undetermined force while
-  sticking and are integrated by the switch method; all others are smooth.
+  sticking and are integrated by the switch method (kernel ``KERNEL_KINETIC`` for
+  the sliding phases); they declare ``mu_static`` and ``kinetic_coefficient``.
+  All others are smooth and go through the stiff integrators.
 * ``steady_friction(v, N)`` is the force at steady sliding with velocity ``v``
-  (the friction curve of thesis Fig. 3.12); ``steady_states`` the internal
-  states there; ``stick_states(F, N)`` the internal states holding force ``F``
-  at rest.
+  (the friction curve of thesis Fig. 3.12); ``friction_curve(v)`` the
+  coefficient ``F/N`` there; ``steady_states`` the internal states there;
+  ``stick_states(F, N)`` the internal states holding force ``F`` at rest;
+  ``break_away_force(N)`` the largest force the contact holds at rest.
+* A new law is registered by one line in ``creepgroan.friction.FRICTION_LAWS``.
 """
 
 from __future__ import annotations
@@ -35,6 +47,14 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan.errors import SuspiciousParameterWarning
+
+#: Kernel ids of :mod:`creepgroan.solvers._system` (a law's ``kernel_id``).
+KERNEL_NONE = 0
+#: The kinetic branch of a set-valued law (sliding phases of the switch method).
+KERNEL_KINETIC = 1
+KERNEL_DAHL = 2
+KERNEL_BRISTLE = 3
+KERNEL_TOMLINSON = 4
 
 
 def stribeck_curve(v, mu_static: float, mu_dynamic: float, velocity: float, exponent: float):
@@ -72,18 +92,42 @@ def warn_if_swapped(mu_static: float, mu_dynamic: float) -> None:
 class FrictionLaw(ABC):
     """Base class of the friction laws (see the module docstring for the rules)."""
 
+    #: Model-file name (``[model] friction``).
     name: ClassVar[str]
+    #: Compiled evaluation (one of the ``KERNEL_*`` constants).
     kernel_id: ClassVar[int]
+    #: Undetermined force while sticking (switch method) instead of a smooth law.
     set_valued: ClassVar[bool] = False
 
     @property
     def n_states(self) -> int:
         """Number of internal states the law adds to the model's state vector."""
-        return 0
+        return len(self.state_names)
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """Names of the internal states (variables of the simulation Dataset)."""
         return ()
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Units of the internal states."""
+        return ("m",) * len(self.state_names)
+
+    @property
+    def state_long_names(self) -> tuple[str, ...]:
+        """Long names of the internal states (the Datasets' ``long_name``)."""
+        return tuple(n.replace("_", " ") for n in self.state_names)
+
+    def state_scales(self, friction_force: float) -> np.ndarray:
+        """Typical magnitude of each internal state while the contact carries
+        ``friction_force`` [N] (absolute tolerances of the integrators)."""
+        return np.ones(self.n_states)
+
+    def friction_curve(self, v):
+        """Friction coefficient ``F/N`` at steady sliding with velocity ``v`` [m/s]
+        (the Stribeck curve of thesis Fig. 3.12 where the law has one)."""
+        return np.asarray(self.steady_friction(v, 1.0), dtype=float)
 
     @abstractmethod
     def kernel_params(self) -> np.ndarray:

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient
-from creepgroan.friction._base import FrictionLaw, warn_if_swapped
+from creepgroan.friction._base import KERNEL_KINETIC, FrictionLaw, warn_if_swapped
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,7 @@ class Coulomb(FrictionLaw):
     mu_dynamic: float
 
     name: ClassVar[str] = "coulomb"
-    kernel_id: ClassVar[int] = 1
+    kernel_id: ClassVar[int] = KERNEL_KINETIC
     set_valued: ClassVar[bool] = True
 
     def __post_init__(self) -> None:

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient, positive
-from creepgroan.friction._base import FrictionLaw
+from creepgroan.friction._base import KERNEL_DAHL, FrictionLaw
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class Dahl(FrictionLaw):
     bristle_stiffness: float
 
     name: ClassVar[str] = "dahl"
-    kernel_id: ClassVar[int] = 2
+    kernel_id: ClassVar[int] = KERNEL_DAHL
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -43,12 +43,15 @@ class Dahl(FrictionLaw):
         )
 
     @property
-    def n_states(self) -> int:
-        return 1
-
-    @property
     def state_names(self) -> tuple[str, ...]:
         return ("bristle_deflection",)
+
+    @property
+    def state_long_names(self) -> tuple[str, ...]:
+        return ("mean bristle deflection z",)
+
+    def state_scales(self, friction_force: float) -> np.ndarray:
+        return np.array([friction_force / self.bristle_stiffness])
 
     def kernel_params(self) -> np.ndarray:
         return np.array([self.mu_dynamic, self.bristle_stiffness])

@@ -8,7 +8,8 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient, nonnegative, positive
-from creepgroan.friction._base import FrictionLaw, stribeck_curve, warn_if_swapped
+from creepgroan.errors import ParameterError
+from creepgroan.friction._base import KERNEL_BRISTLE, FrictionLaw, stribeck_curve, warn_if_swapped
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ class Bristle(FrictionLaw):
     viscous_damping: float = 0.0
 
     name: ClassVar[str] = "bristle"
-    kernel_id: ClassVar[int] = 3
+    kernel_id: ClassVar[int] = KERNEL_BRISTLE
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -76,20 +77,21 @@ class Bristle(FrictionLaw):
             nonnegative("friction.viscous_damping", self.viscous_damping, " N s/m"),
         )
         if self.mu_static <= 0.0 and self.mu_dynamic <= 0.0:
-            from creepgroan.errors import ParameterError
-
             raise ParameterError(
                 "friction", "the bristle law needs mu_static or mu_dynamic > 0 (g0 > 0)"
             )
         warn_if_swapped(self.mu_static, self.mu_dynamic)
 
     @property
-    def n_states(self) -> int:
-        return 1
-
-    @property
     def state_names(self) -> tuple[str, ...]:
         return ("bristle_deflection",)
+
+    @property
+    def state_long_names(self) -> tuple[str, ...]:
+        return ("mean bristle deflection z",)
+
+    def state_scales(self, friction_force: float) -> np.ndarray:
+        return np.array([friction_force / self.bristle_stiffness])
 
     def kinetic_coefficient(self, v):
         return stribeck_curve(

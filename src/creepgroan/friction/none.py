@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from creepgroan.friction._base import FrictionLaw
+from creepgroan.friction._base import KERNEL_NONE, FrictionLaw
 
 
 @dataclass(frozen=True)
@@ -15,7 +15,7 @@ class Frictionless(FrictionLaw):
     """``F_R = 0``: pad and disk decoupled, each a damped linear oscillator."""
 
     name: ClassVar[str] = "none"
-    kernel_id: ClassVar[int] = 0
+    kernel_id: ClassVar[int] = KERNEL_NONE
 
     def kernel_params(self) -> np.ndarray:
         return np.zeros(1)

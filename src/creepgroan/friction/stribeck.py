@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient, positive
-from creepgroan.friction._base import FrictionLaw, stribeck_curve, warn_if_swapped
+from creepgroan.friction._base import KERNEL_KINETIC, FrictionLaw, stribeck_curve, warn_if_swapped
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class Stribeck(FrictionLaw):
     stribeck_exponent: float = 1.0
 
     name: ClassVar[str] = "stribeck"
-    kernel_id: ClassVar[int] = 1
+    kernel_id: ClassVar[int] = KERNEL_KINETIC
     set_valued: ClassVar[bool] = True
 
     def __post_init__(self) -> None:

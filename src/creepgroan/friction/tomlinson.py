@@ -21,7 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from creepgroan._validate import friction_coefficient, positive
-from creepgroan.friction._base import FrictionLaw
+from creepgroan.friction._base import KERNEL_TOMLINSON, FrictionLaw
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class Tomlinson(FrictionLaw):
     tip_damping: float
 
     name: ClassVar[str] = "tomlinson"
-    kernel_id: ClassVar[int] = 4
+    kernel_id: ClassVar[int] = KERNEL_TOMLINSON
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -64,12 +64,15 @@ class Tomlinson(FrictionLaw):
         s(self, "tip_damping", positive("friction.tip_damping", self.tip_damping, " N s/m"))
 
     @property
-    def n_states(self) -> int:
-        return 2
-
-    @property
     def state_names(self) -> tuple[str, ...]:
         return ("tip_elongation", "slip_distance")
+
+    @property
+    def state_long_names(self) -> tuple[str, ...]:
+        return ("Prandtl-Tomlinson spring elongation", "Prandtl-Tomlinson slip distance")
+
+    def state_scales(self, friction_force: float) -> np.ndarray:
+        return np.array([friction_force / self.contact_stiffness, self.corrugation_length])
 
     def kernel_params(self) -> np.ndarray:
         return np.array(
@@ -88,6 +91,8 @@ class Tomlinson(FrictionLaw):
     def _mean_force(self, v: float, normal_force: float) -> float:
         if v == 0.0:
             return self.mu_static * normal_force
+        # Call-time import: scipy.integrate is needed only for this law's friction curve,
+        # and every command loads the friction package.
         from scipy.integrate import solve_ivp
 
         a, k, g = self.corrugation_length, self.contact_stiffness, self.tip_damping

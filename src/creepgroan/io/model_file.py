@@ -53,28 +53,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import tomli_w
-
 from creepgroan.errors import ParameterError
 from creepgroan.friction import FRICTION_LAWS, FrictionLaw
 from creepgroan.io._suggest import did_you_mean as _did_you_mean
 from creepgroan.io._suggest import type_name as _type_name
 from creepgroan.io._suggest import unknown as _unknown
 from creepgroan.io.units import KEY_UNITS, KeyUnit, convert, convert_key
-from creepgroan.models import (
-    STRUCTURES,
-    BrakeModel,
-    Chain,
-    Modal,
-    Mode,
-    OneDof,
-    Operating,
-    Pad,
-    Schedule,
-    Shaft,
-    Structure,
-    TwoDof,
-)
+from creepgroan.models import STRUCTURES, BrakeModel, Operating, Schedule, Shaft, Structure
+from creepgroan.models.serialize import dump_model
+from creepgroan.models.tables import SHAFT_TABLE, Table, TableKey
 
 __all__ = [
     "SECTIONS",
@@ -84,30 +71,33 @@ __all__ = [
     "load_model",
     "loads_model",
     "parse_model",
+    "sections",
+    "structure_tables",
 ]
 
-#: Sections of a model file, in the order :func:`dump_model` writes them.
-SECTIONS: tuple[str, ...] = (
-    "meta",
-    "model",
-    "shaft",
-    "pad",
-    "chain",
-    "modes",
-    "friction",
-    "brake",
-    "operating",
-)
-
 _MODEL_KEYS = ("type", "friction")
-_SHAFT_KEYS = ("inertia", "stiffness", "damping", "radius")
-_PAD_KEYS = ("mass", "stiffness", "damping")
-_CHAIN_REQUIRED = ("masses", "stiffnesses", "beta")
-_CHAIN_KEYS = (*_CHAIN_REQUIRED, "pad_index", "suspension_index")
-_MODE_KEYS = ("alpha", "damping", "stiffness")
+_SHAFT_KEYS = SHAFT_TABLE.names
 _BRAKE_KEYS = ("pressure_area",)
 _OPERATING_KEYS = ("speed", "pressure", "normal_force")
 _SCHEDULE_KEYS = ("time", "value")
+
+
+def structure_tables() -> dict[str, Table]:
+    """The sections the structures of ``STRUCTURES`` declare beside ``[shaft]``, by name."""
+    out: dict[str, Table] = {}
+    for cls in STRUCTURES.values():
+        for table in cls.tables:
+            out.setdefault(table.section, table)
+    return out
+
+
+def sections() -> tuple[str, ...]:
+    """Sections of a model file, in the order :func:`dump_model` writes them."""
+    return ("meta", "model", "shaft", *structure_tables(), "friction", "brake", "operating")
+
+
+#: Sections of a model file with the built-in structures (:func:`sections` is always current).
+SECTIONS: tuple[str, ...] = sections()
 
 
 def friction_keys() -> tuple[str, ...]:
@@ -126,17 +116,17 @@ def friction_keys() -> tuple[str, ...]:
 
 def _section_keys(section: str) -> tuple[str, ...] | None:
     """Allowed keys of a section; None for the free-form ``[meta]``."""
-    return {
+    fixed = {
         "meta": None,
         "model": _MODEL_KEYS,
         "shaft": _SHAFT_KEYS,
-        "pad": _PAD_KEYS,
-        "chain": _CHAIN_KEYS,
-        "modes": _MODE_KEYS,
         "friction": friction_keys(),
         "brake": _BRAKE_KEYS,
         "operating": _OPERATING_KEYS,
-    }[section]
+    }
+    if section in fixed:
+        return fixed[section]
+    return structure_tables()[section].names
 
 
 # --------------------------------------------------------------------------- checks
@@ -144,24 +134,26 @@ def _section_keys(section: str) -> tuple[str, ...] | None:
 
 def _check_tree(tree: Mapping[str, Any]) -> None:
     """Unknown sections and keys anywhere in the file, whether the model uses them or not."""
+    known = sections()
+    many = {name for name, table in structure_tables().items() if table.many}
     for section, body in tree.items():
-        if section not in SECTIONS:
+        if section not in known:
             if not isinstance(body, dict | list):
                 raise ParameterError(
                     section,
                     "a key outside any section; every key belongs in a section "
-                    f"(allowed sections: {', '.join(SECTIONS)})",
+                    f"(allowed sections: {', '.join(known)})",
                 )
-            raise _unknown(section, section, "section", SECTIONS)
+            raise _unknown(section, section, "section", known)
         allowed = _section_keys(section)
-        if section == "modes":
+        if section in many:
             if not isinstance(body, list) or not all(isinstance(m, dict) for m in body):
                 raise ParameterError(
-                    "modes",
-                    f"expected [[modes]] tables (an array of tables), got {_type_name(body)}",
+                    section,
+                    f"expected [[{section}]] tables (an array of tables), got {_type_name(body)}",
                 )
-            for i, mode in enumerate(body):
-                _check_keys(f"modes[{i}]", mode, _MODE_KEYS)
+            for i, entry in enumerate(body):
+                _check_keys(f"{section}[{i}]", entry, allowed)
             continue
         if not isinstance(body, dict):
             raise ParameterError(section, f"expected a [{section}] table, got {_type_name(body)}")
@@ -206,14 +198,27 @@ def _number(section: str, key: str, value: Any, where: str | None = None) -> flo
     return convert_key(f"{section}.{key}", value, where or f"{section}.{key}")
 
 
-def _numbers(section: str, key: str, value: Any) -> tuple[float, ...]:
-    where = f"{section}.{key}"
+def _numbers(where: str, value: Any, spec: TableKey) -> tuple[float, ...]:
     if not isinstance(value, list):
-        spec = KEY_UNITS[where]
         raise ParameterError(
             where, f"expected an array of numbers [{spec.unit}], got {_type_name(value)}"
         )
-    return tuple(_number(section, key, v, f"{where}[{i}]") for i, v in enumerate(value))
+    return tuple(convert(v, spec.unit, f"{where}[{i}]", spec.what) for i, v in enumerate(value))
+
+
+def _table_values(where: str, body: Mapping[str, Any], table: Table) -> dict[str, Any]:
+    """The keys of one declared table, converted to their SI units."""
+    out: dict[str, Any] = {}
+    for key, spec in table.keys.items():
+        if key not in body:
+            continue
+        if spec.kind == "integer":
+            out[key] = body[key]
+        elif spec.kind == "numbers":
+            out[key] = _numbers(f"{table.section}.{key}", body[key], spec)
+        else:
+            out[key] = convert(body[key], spec.unit, f"{where}.{key}", spec.what)
+    return out
 
 
 def _schedule(key: str, value: Any) -> Schedule:
@@ -245,44 +250,33 @@ def _schedule(key: str, value: Any) -> Schedule:
 
 def _shaft(tree: Mapping[str, Any], context: str) -> Shaft:
     body = _section(tree, "shaft", _SHAFT_KEYS, context)
-    return Shaft(**{k: _number("shaft", k, body[k]) for k in _SHAFT_KEYS})
+    return Shaft(**_table_values("shaft", body, SHAFT_TABLE))
 
 
 def _structure(tree: Mapping[str, Any], kind: str) -> Structure:
+    """The structure ``kind`` from its declared tables (:attr:`Structure.tables`)."""
     context = f" for a {kind} model"
     shaft = _shaft(tree, context)
-    if kind == "one-dof":
-        return OneDof(shaft)
-    if kind == "two-dof":
-        body = _section(tree, "pad", _PAD_KEYS, context)
-        return TwoDof(shaft, Pad(**{k: _number("pad", k, body[k]) for k in _PAD_KEYS}))
-    if kind == "chain":
-        body = _section(tree, "chain", _CHAIN_REQUIRED, context)
-        extra = {k: body[k] for k in ("pad_index", "suspension_index") if k in body}
-        return Chain(
-            shaft,
-            masses=_numbers("chain", "masses", body["masses"]),
-            stiffnesses=_numbers("chain", "stiffnesses", body["stiffnesses"]),
-            beta=_number("chain", "beta", body["beta"]),
-            **extra,
-        )
-    if kind == "modal":
-        if not tree.get("modes"):
-            raise ParameterError(
-                "modes",
-                f"missing [[modes]] tables{context} (one per mode, keys: {', '.join(_MODE_KEYS)})",
-            )
-        modes = []
-        for i, body in enumerate(tree["modes"]):
-            where = f"modes[{i}]"
-            _require(where, body, _MODE_KEYS)
-            values = {k: _number("modes", k, body[k], f"{where}.{k}") for k in _MODE_KEYS}
-            try:
-                modes.append(Mode(**values))
-            except ParameterError as exc:
-                raise ParameterError(exc.where.replace("modes", where, 1), exc.what) from None
-        return Modal(shaft, tuple(modes))
-    raise AssertionError(kind)  # pragma: no cover - kind was checked against STRUCTURES
+    cls = STRUCTURES[kind]
+    values: dict[str, Any] = {}
+    for table in cls.tables:
+        if table.many:
+            if not tree.get(table.section):
+                raise ParameterError(
+                    table.section,
+                    f"missing [[{table.section}]] tables{context} "
+                    f"(one per mode, keys: {', '.join(table.names)})",
+                )
+            entries = []
+            for i, body in enumerate(tree[table.section]):
+                where = f"{table.section}[{i}]"
+                _require(where, body, table.required)
+                entries.append(_table_values(where, body, table))
+            values[table.section] = entries
+        else:
+            body = _section(tree, table.section, table.required, context)
+            values[table.section] = _table_values(table.section, body, table)
+    return cls.from_tables(shaft, values)
 
 
 def _friction(tree: Mapping[str, Any], law_name: str) -> FrictionLaw:
@@ -449,13 +443,16 @@ def apply_overrides(tree: Mapping[str, Any], overrides: Sequence[str] = ()) -> d
             )
         steps = [(m.group(1), None if m.group(2) is None else int(m.group(2))) for m in parsed]
         section, index = steps[0]
-        if section not in SECTIONS:
-            raise _unknown(where, section, "section", SECTIONS)
-        if (section == "modes") != (index is not None):
+        known = sections()
+        if section not in known:
+            raise _unknown(where, section, "section", known)
+        table = structure_tables().get(section)
+        many = table is not None and table.many
+        if many != (index is not None):
             raise ParameterError(
                 where,
-                "only [[modes]] is an array of tables: write modes[i].key (0-based)"
-                if section == "modes"
+                f"only [[{section}]] is an array of tables: write {section}[i].key (0-based)"
+                if many
                 else f"[{section}] is a table, not an array: write {section}.key",
             )
         allowed = _section_keys(section)
@@ -594,92 +591,3 @@ def load_model(
             label, f"cannot read the model file: {reason} (give a readable TOML file or a preset)"
         ) from None
     return _loads(text, name, overrides, label, path.stem)
-
-
-def _fmt(value: Any) -> str:
-    """One TOML value (floats keep full precision)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, str):
-        return tomli_w.dumps({"v": value})[4:].rstrip("\n")
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {_fmt(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"cannot write {value!r} as TOML")  # pragma: no cover
-
-
-def _key(key: str) -> str:
-    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else _fmt(key)
-
-
-def _table(header: str, body: Mapping[str, Any]) -> str:
-    lines = [header] + [f"{_key(k)} = {_fmt(v)}" for k, v in body.items()]
-    return "\n".join(lines) + "\n"
-
-
-def _structure_tables(structure: Structure) -> list[str]:
-    s = structure.shaft
-    out = [_table("[shaft]", {k: float(getattr(s, k)) for k in _SHAFT_KEYS})]
-    if isinstance(structure, TwoDof):
-        out.append(_table("[pad]", {k: float(getattr(structure.pad, k)) for k in _PAD_KEYS}))
-    elif isinstance(structure, Chain):
-        body = {
-            "masses": [float(x) for x in structure.masses],
-            "stiffnesses": [float(x) for x in structure.stiffnesses],
-            "beta": float(structure.beta),
-            "pad_index": int(structure.pad_index),
-            "suspension_index": int(structure.suspension_index),
-        }
-        out.append(_table("[chain]", body))
-    elif isinstance(structure, Modal):
-        for mode in structure.modes:
-            out.append(_table("[[modes]]", {k: float(getattr(mode, k)) for k in _MODE_KEYS}))
-    return out
-
-
-def dump_model(model: BrakeModel) -> str:
-    """Write a brake model as model-file TOML text.
-
-    ``loads_model(dump_model(m)) == m`` (the label travels as ``[meta] name``;
-    floats are written with full precision).
-
-    Parameters
-    ----------
-    model : BrakeModel
-
-    Returns
-    -------
-    str
-        TOML text.
-    """
-    meta = {k: v for k, v in model.notes.items() if k != "name"}
-    if model.name:
-        meta = {"name": model.name, **meta}
-    tables = ["# creepgroan model file (units: see creepgroan.io.model_file)\n"]
-    if meta:
-        tables.append(_table("[meta]", meta))
-    structure = model.structure
-    tables.append(_table("[model]", {"type": structure.kind, "friction": model.friction.name}))
-    tables.extend(_structure_tables(structure))
-    # FrictionLaw.to_dict() also walks the ClassVars (name, kernel_id): list real fields.
-    friction = {
-        f.name: float(getattr(model.friction, f.name))
-        for f in dataclasses.fields(model.friction)  # type: ignore[arg-type]
-    }
-    if friction:
-        tables.append(_table("[friction]", friction))
-    if model.pressure_area is not None:
-        tables.append(_table("[brake]", {"pressure_area": float(model.pressure_area)}))
-    op = model.operating
-    body: dict[str, Any] = {"speed": op.speed.to_toml()}
-    if op.pressure is not None:
-        body["pressure"] = op.pressure.to_toml()
-    if op.normal_force is not None:
-        body["normal_force"] = op.normal_force.to_toml()
-    tables.append(_table("[operating]", body))
-    return "\n".join(tables)

@@ -15,25 +15,66 @@ x_suspension_dot`` (chain, guide errata 7) or the sum of modal velocities.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from creepgroan._validate import finite_array, nonnegative, positive
 from creepgroan.errors import ParameterError
 from creepgroan.models._base import LinearMechanics, Shaft
+from creepgroan.models.tables import SHAFT_TABLE, Table, TableKey
 
 
 class Structure(ABC):
-    """A mechanical model of the brake; ``kind`` is its model-file name."""
+    """A mechanical model of the brake; ``kind`` is its model-file name.
+
+    Rules for implementers (a new structure is this subclass plus one entry in
+    :data:`STRUCTURES`; the model file, the solvers and every analysis then take it):
+
+    * be a frozen dataclass with a ``shaft: Shaft`` field and validate in
+      ``__post_init__`` (raise :class:`~creepgroan.errors.ParameterError` located
+      ``section.key``);
+    * set ``kind`` (the model file's ``[model] type``) and ``tables``, the sections it
+      reads beside ``[shaft]`` with each key's unit (:class:`~creepgroan.models.tables.Table`);
+    * :meth:`mechanics` returns the first-order form the compiled kernels consume: state
+      ``[dtheta, pad coordinates, their rates]``, the friction force entering through
+      ``B_F``, the sliding velocity ``v = r Omega0 + c . x``, ``position_names`` naming the
+      positions (the first is ``torsion_angle``), ``pad_row`` the pad displacement entering
+      the contact (None without a pad);
+    * :meth:`from_tables` builds it from SI numbers (the reader has converted them) and
+      :meth:`to_tables` gives them back, so that a model file round-trips.
+    """
 
     kind: ClassVar[str]
+    #: Model-file sections read beside ``[shaft]``.
+    tables: ClassVar[tuple[Table, ...]] = ()
     shaft: Shaft
 
     @abstractmethod
     def mechanics(self) -> LinearMechanics:
         """The structure in first-order form."""
+
+    @classmethod
+    def from_tables(cls, shaft: Shaft, tables: Mapping[str, Any]) -> Structure:
+        """Build from the converted values of :attr:`tables` (a dict per section, a list of
+        dicts for a ``many`` table); the default passes one table's keys as fields."""
+        values: dict[str, Any] = {}
+        for table in cls.tables:
+            values.update(tables[table.section])
+        return cls(shaft, **values)  # type: ignore[call-arg]
+
+    def shaft_table(self) -> dict[str, Any]:
+        """``{"shaft": {...}}``: the table every structure writes first."""
+        return {"shaft": {k: float(getattr(self.shaft, k)) for k in SHAFT_TABLE.names}}
+
+    def to_tables(self) -> dict[str, Any]:
+        """The model-file tables of this structure, ``[shaft]`` first (SI numbers)."""
+        out = self.shaft_table()
+        for table in self.tables:
+            out[table.section] = {k: getattr(self, k) for k in table.names}
+        return out
 
 
 @dataclass(frozen=True)
@@ -90,6 +131,25 @@ class TwoDof(Structure):
     shaft: Shaft
     pad: Pad
     kind: ClassVar[str] = "two-dof"
+    tables: ClassVar[tuple[Table, ...]] = (
+        Table(
+            "pad",
+            {
+                "mass": TableKey("kg", "a mass"),
+                "stiffness": TableKey("N/m", "a stiffness"),
+                "damping": TableKey("N*s/m", "a damping"),
+            },
+        ),
+    )
+
+    @classmethod
+    def from_tables(cls, shaft: Shaft, tables: Mapping[str, Any]) -> TwoDof:
+        return cls(shaft, Pad(**tables["pad"]))
+
+    def to_tables(self) -> dict[str, Any]:
+        out = self.shaft_table()
+        out["pad"] = {k: float(getattr(self.pad, k)) for k in self.tables[0].names}
+        return out
 
     def mechanics(self) -> LinearMechanics:
         s, p = self.shaft, self.pad
@@ -134,6 +194,29 @@ class Chain(Structure):
     pad_index: int = 0
     suspension_index: int = 1
     kind: ClassVar[str] = "chain"
+    tables: ClassVar[tuple[Table, ...]] = (
+        Table(
+            "chain",
+            {
+                "masses": TableKey("kg", "a mass", kind="numbers"),
+                "stiffnesses": TableKey("N/m", "a stiffness", kind="numbers"),
+                "beta": TableKey("s", "a stiffness-proportional damping factor"),
+                "pad_index": TableKey("", "an index", required=False, kind="integer"),
+                "suspension_index": TableKey("", "an index", required=False, kind="integer"),
+            },
+        ),
+    )
+
+    def to_tables(self) -> dict[str, Any]:
+        out = self.shaft_table()
+        out["chain"] = {
+            "masses": [float(x) for x in self.masses],
+            "stiffnesses": [float(x) for x in self.stiffnesses],
+            "beta": float(self.beta),
+            "pad_index": int(self.pad_index),
+            "suspension_index": int(self.suspension_index),
+        }
+        return out
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -242,6 +325,35 @@ class Modal(Structure):
     shaft: Shaft
     modes: tuple[Mode, ...]
     kind: ClassVar[str] = "modal"
+    tables: ClassVar[tuple[Table, ...]] = (
+        Table(
+            "modes",
+            {
+                "alpha": TableKey("1/kg", "a modal gain"),
+                "damping": TableKey("1/s", "a modal damping"),
+                "stiffness": TableKey("1/s^2", "a modal stiffness"),
+            },
+            many=True,
+        ),
+    )
+
+    @classmethod
+    def from_tables(cls, shaft: Shaft, tables: Mapping[str, Any]) -> Modal:
+        modes = []
+        for i, values in enumerate(tables["modes"]):
+            try:
+                modes.append(Mode(**values))
+            except ParameterError as exc:
+                raise ParameterError(
+                    exc.where.replace("modes", f"modes[{i}]", 1), exc.what
+                ) from None
+        return cls(shaft, tuple(modes))
+
+    def to_tables(self) -> dict[str, Any]:
+        out = self.shaft_table()
+        names = self.tables[0].names
+        out["modes"] = [{k: float(getattr(m, k)) for k in names} for m in self.modes]
+        return out
 
     def __post_init__(self) -> None:
         if len(self.modes) == 0:

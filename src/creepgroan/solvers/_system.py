@@ -13,7 +13,8 @@ The system travels as two flat arrays, ``sf`` (float64 data) and ``si``
 eleven keeps the reference counting of each call small, which is most of the
 cost of a right-hand side this size. ``si`` holds ``[n_m, law, off_A, off_bF,
 off_ba, off_c, off_p, off_st, n_st, off_sv, off_ft, n_ft, off_fv, off_ex]``; ``sf[0]``
-is the friction radius ``r``. ``law`` is the friction law's ``kernel_id``:
+is the friction radius ``r``. ``law`` is the friction law's ``kernel_id`` (the
+``KERNEL_*`` constants of :mod:`creepgroan.friction`):
 
 0. none: ``F = 0``.
 1. kinetic branch of a set-valued law (Coulomb/Stribeck while sliding):

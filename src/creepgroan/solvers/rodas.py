@@ -88,6 +88,7 @@ import math
 import numpy as np
 from numba import njit
 
+from creepgroan.friction import KERNEL_BRISTLE, KERNEL_DAHL, KERNEL_KINETIC
 from creepgroan.solvers import _system
 from creepgroan.solvers._system import (
     LAW,
@@ -417,7 +418,9 @@ def _integrate(
         v_old = 0.0
     err_norm = 0.0
     law = si[LAW]
-    guard = fixed_step <= 0.0 and (law == 1 or law == 2 or law == 3)
+    guard = fixed_step <= 0.0 and (
+        law == KERNEL_KINETIC or law == KERNEL_DAHL or law == KERNEL_BRISTLE
+    )
 
     f_valid = True
     while t < t1:

@@ -164,12 +164,7 @@ class CompiledSystem:
         scales = [q, qd]
         law = self.law
         if law.n_states:
-            if law.name in ("bristle", "dahl"):
-                scales.append(np.array([f_c / law.bristle_stiffness]))
-            elif law.name == "tomlinson":
-                scales.append(np.array([f_c / law.contact_stiffness, law.corrugation_length]))
-            else:
-                scales.append(np.ones(law.n_states))
+            scales.append(np.asarray(law.state_scales(f_c), dtype=float))
         return np.concatenate(scales)
 
 
