@@ -18,7 +18,6 @@ from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
-from creepgroan.solvers import _system
 from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
 from creepgroan.solvers.switch import solve_switch
 
@@ -324,13 +323,7 @@ def to_dataset(
         See :func:`simulate`.
     """
     mech, law = system.mechanics, system.law
-    n = times.size
-    fr = np.empty(n)
-    vel = np.empty(n)
-    spd = np.empty(n)
-    nf = np.empty(n)
-    dy = np.empty((n, system.n_states))
-    _system.outputs(times, np.ascontiguousarray(states), *system.packed, fr, vel, spd, nf, dy)
+    fr, vel, spd, nf, dy = system.outputs(times, states)
     m = mech.n_positions
     data = {
         "torsion_angle": states[:, 0],

@@ -78,6 +78,7 @@ from scipy.optimize import brentq
 from scipy.special import i1, i1e
 
 from creepgroan.errors import ParameterError
+from creepgroan.models import OneDof
 
 #: The truncation orders of the thesis' Fig. 3.17.
 ORDERS = (3, 5, 7, 9, 11)
@@ -155,7 +156,6 @@ class SlipOscillator:
         ``stribeck_exponent``. The bristle stiffness and damping are dropped
         (``sigma0 -> inf``).
         """
-        from creepgroan.models import OneDof
 
         if not isinstance(model.structure, OneDof):
             raise ParameterError(

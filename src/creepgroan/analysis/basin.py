@@ -17,8 +17,10 @@ import xarray as xr
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, OneDof
+from creepgroan.simulation import simulate
 
 
 def basin_boundary(model: BrakeModel, n_points: int = 400) -> xr.Dataset:
@@ -40,7 +42,6 @@ def basin_boundary(model: BrakeModel, n_points: int = 400) -> xr.Dataset:
         from a stick start, empty outside region II); attributes
         ``critical_angle``, ``speed``, ``normal_force``, ``region``.
     """
-    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
 
     if not isinstance(model.structure, OneDof) or model.friction.name != "coulomb":
         raise ParameterError(
@@ -105,7 +106,6 @@ def basin_boundary(model: BrakeModel, n_points: int = 400) -> xr.Dataset:
 
 
 def _cycle_curve(model: BrakeModel) -> tuple[np.ndarray, np.ndarray]:
-    from creepgroan.simulation import simulate
 
     shaft = model.structure.shaft
     t_n = 2 * np.pi / shaft.natural_frequency

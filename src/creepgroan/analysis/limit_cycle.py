@@ -18,6 +18,7 @@ from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel
 from creepgroan.simulation import compile_model, initial_state
 from creepgroan.solvers.cycles import CYCLE_FIELDS, N_FIELDS, stick_slip_cycle
+from creepgroan.solvers.switch import solve_switch
 
 REGION_FAILED = 0
 REGION_I = 1
@@ -200,7 +201,6 @@ def cycle_on_system(
 
 def _switch_cycle(system, shaft, initial: str, settings: CycleSettings) -> StickSlipCycle:
     """Stick-slip cycle of a set-valued law: returns are the slip-to-stick events."""
-    from creepgroan.solvers.switch import solve_switch
 
     w = float(system.speed(0.0))
     force = float(system.normal_force(0.0))

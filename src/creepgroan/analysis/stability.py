@@ -16,8 +16,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from creepgroan.errors import ParameterError
-from creepgroan.models import BAR, BrakeModel
+from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.simulation import compile_model, initial_state
+from creepgroan.solvers.smooth import CompiledSystem
 
 
 @dataclass(frozen=True)
@@ -133,18 +134,12 @@ def max_real_eigenvalues(mechanics, law, speed: float, normal_forces) -> np.ndar
     The batched path of the map: one compiled call for the Jacobians, one
     batched eigenvalue solve.
     """
-    from creepgroan.models import Schedule
-    from creepgroan.solvers import _system
-    from creepgroan.solvers.smooth import CompiledSystem
-
     forces = np.atleast_1d(np.asarray(normal_forces, dtype=float))
     states = equilibrium_states(mechanics, law, speed, forces)
     system = CompiledSystem.from_parts(
         mechanics, law, Schedule.constant(speed), Schedule.constant(float(forces[0]))
     )
-    n = states.shape[1]
-    jac = np.empty((forces.size, n, n))
-    _system.jacobians_at(*system.packed, np.full(forces.size, float(speed)), forces, states, jac)
+    jac = system.jacobians_at(np.full(forces.size, float(speed)), forces, states)
     return np.linalg.eigvals(jac).real.max(axis=1)
 
 

@@ -129,7 +129,7 @@ def read_record(path: str, option: str = "DATA", channels: str | None = None):
 
 def run(args) -> int:
     from creepgroan.cli._common import number
-    from creepgroan.identify.bristle import METHODS, _parse_bounds, identify_bristle, with_budget
+    from creepgroan.identify.bristle import METHODS, identify_bristle, parse_bounds, with_budget
     from creepgroan.io.model_file import dump_model, loads_model
     from creepgroan.io.presets import resolve_model
 
@@ -161,7 +161,7 @@ def run(args) -> int:
             raise ParameterError(
                 "--max-evaluations", f"expected an integer, got {args.max_evaluations!r}"
             ) from None
-    bounds = _parse_bounds(args.bound)
+    bounds = parse_bounds(args.bound)
     out = _check_target(args.out, "--out", (".toml",))
     plot = _check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
     model = resolve_model(args.model, args.set)

@@ -35,8 +35,13 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from creepgroan.analysis.limit_cycle import cycle_boundary
+from creepgroan.analysis.maps import creep_groan_map
+from creepgroan.analysis.stability import critical_speed
 from creepgroan.errors import CreepgroanError, ParameterError
+from creepgroan.io.model_file import loads_model
 from creepgroan.models import BrakeModel
+from creepgroan.models.serialize import dump_model
 
 __all__ = [
     "DERIVED_KEYS",
@@ -300,8 +305,6 @@ def critical_speeds(
     :func:`~creepgroan.analysis.cycle_boundary`, relative tolerance ``rel_tol``). NaN where
     the bracket holds no such boundary.
     """
-    from creepgroan.analysis.limit_cycle import cycle_boundary
-    from creepgroan.analysis.stability import critical_speed
 
     if (pressure is None) == (normal_force is None):
         raise ParameterError("critical_speeds", "give the pressure [bar] or the normal force [N]")
@@ -328,7 +331,6 @@ def variant(model: BrakeModel, key: str, value: float) -> BrakeModel:
     so every value is validated and located as in a model file. ``friction.mu_difference``
     (:data:`DERIVED_KEYS`) sets ``mu_static = mu_dynamic + value``.
     """
-    from creepgroan.io.model_file import dump_model, loads_model
 
     value = float(value)
     if not math.isfinite(value):
@@ -344,7 +346,6 @@ def variant(model: BrakeModel, key: str, value: float) -> BrakeModel:
 
 def parameter_value(model: BrakeModel, key: str) -> float:
     """The current value of a sweep key in ``model`` (NaN if the file does not set it)."""
-    from creepgroan.io.model_file import dump_model
 
     if key == "friction.mu_difference":
         f = model.friction
@@ -364,7 +365,6 @@ def parameter_value(model: BrakeModel, key: str) -> float:
 
 
 def _map_of(model, grid, options, workers):
-    from creepgroan.analysis.maps import creep_groan_map
 
     return creep_groan_map(model, grid, options, workers=workers)
 
@@ -480,8 +480,6 @@ def compare_variants(
     out.attrs["baseline"] = labels[0]
     out.attrs["envelope_area"] = envelope.area
     for label in labels:
-        from creepgroan.io.model_file import dump_model
-
         out.attrs[f"model_toml.{label}"] = dump_model(variants[label])
     return out
 
@@ -625,7 +623,6 @@ def parameter_sweep(
             "axis": ("axis", ["speed", load]),
         },
     )
-    from creepgroan.io.model_file import dump_model
 
     ds.attrs.update(
         {

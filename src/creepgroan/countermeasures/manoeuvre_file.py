@@ -56,6 +56,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from creepgroan.analysis.maps import MapGrid
 from creepgroan.countermeasures.abs import AbsSettings
 from creepgroan.countermeasures.vehicle import (
     INITIAL_BRAKE_STATES,
@@ -64,9 +65,10 @@ from creepgroan.countermeasures.vehicle import (
     Vehicle,
 )
 from creepgroan.errors import ParameterError
-from creepgroan.io._suggest import did_you_mean as _did_you_mean
-from creepgroan.io._suggest import type_name as _type_name
-from creepgroan.io._suggest import unknown as _unknown
+from creepgroan.io.presets import list_presets, resolve_model
+from creepgroan.io.suggest import did_you_mean as _did_you_mean
+from creepgroan.io.suggest import type_name as _type_name
+from creepgroan.io.suggest import unknown as _unknown
 from creepgroan.io.units import convert
 from creepgroan.models import Schedule
 
@@ -358,7 +360,6 @@ def _settings(body: Mapping[str, Any]) -> CouplingSettings:
 
 
 def _grid(body: Mapping[str, Any]):
-    from creepgroan.analysis.maps import MapGrid
 
     axes = {}
     for key in ("speed", "pressure"):
@@ -383,7 +384,6 @@ def _grid(body: Mapping[str, Any]):
 
 
 def _model(body: Mapping[str, Any], base_dir: Path | None):
-    from creepgroan.io.presets import list_presets, resolve_model
 
     name = _text("brake", "model", body["model"])
     overrides = body.get("set", [])

@@ -33,7 +33,9 @@ Rules for implementers
   (the friction curve of thesis Fig. 3.12); ``friction_curve(v)`` the
   coefficient ``F/N`` there; ``steady_states`` the internal states there;
   ``stick_states(F, N)`` the internal states holding force ``F`` at rest;
-  ``break_away_force(N)`` the largest force the contact holds at rest.
+  ``break_away_force(N)`` the largest force the contact holds at rest (the
+  default, ``steady_friction(0, N)``, is 0 for a law whose force carries
+  ``sgn(v)``: such a law must override it, the ``stick`` start depends on it).
 * A new law is registered by one line in ``creepgroan.friction.FRICTION_LAWS``.
 """
 

@@ -65,6 +65,7 @@ import scipy.optimize
 import xarray as xr
 
 from creepgroan.errors import ParameterError
+from creepgroan.friction.coulomb import Coulomb
 from creepgroan.models import BAR, BrakeModel
 from creepgroan.signals.events import Segmentation, segment_stick_slip
 
@@ -316,7 +317,6 @@ class CoulombIdentification:
 
     def friction(self):
         """The identified law as :class:`creepgroan.friction.coulomb.Coulomb`."""
-        from creepgroan.friction.coulomb import Coulomb
 
         return Coulomb(mu_static=self.mu_static, mu_dynamic=self.mu_dynamic)
 

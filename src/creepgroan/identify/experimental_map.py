@@ -33,7 +33,9 @@ This module is part of the numerical core: it never imports matplotlib.
 
 from __future__ import annotations
 
+import csv
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +44,12 @@ import numpy as np
 import scipy.stats
 import xarray as xr
 
+from creepgroan.analysis.ramps import detect_groan, stick_slip_reference, transitions
 from creepgroan.errors import ParameterError
+from creepgroan.io.measurements import convert_values
+from creepgroan.io.units import convert
+from creepgroan.signals.derivative import lowpass
+from creepgroan.signals.events import find_events, segment_stick_slip
 
 __all__ = [
     "BOUNDARIES",
@@ -115,7 +122,6 @@ class BoundaryPoints:
 
 
 def _table_value(where: str, value, unit: str) -> float:
-    from creepgroan.io.units import convert
 
     if value is None or (isinstance(value, str) and not value.strip()):
         return math.nan
@@ -164,8 +170,6 @@ def read_boundary_points(path: str | Path) -> BoundaryPoints:
                 )
             )
     elif suffix in (".csv", ".txt"):
-        from creepgroan.io.measurements import convert_values
-
         header, data = _read_table_csv(where)
         cols = {}
         for key, unit in (("speed", "rad/s"), ("p_c12", "bar"), ("p_c23", "bar")):
@@ -188,8 +192,6 @@ def read_boundary_points(path: str | Path) -> BoundaryPoints:
 
 
 def _read_table_csv(where: str):
-    import csv
-    import re
 
     try:
         with open(where, encoding="utf-8-sig", newline="") as fh:
@@ -291,9 +293,6 @@ def ramp_boundary(
     -------
     RampBoundary
     """
-    from creepgroan.analysis.ramps import detect_groan, stick_slip_reference, transitions
-    from creepgroan.signals.derivative import lowpass
-    from creepgroan.signals.events import find_events, segment_stick_slip
 
     source = str(ds.attrs.get("source", "recording"))
     for name in ("pressure", "speed", "torsion_angle"):

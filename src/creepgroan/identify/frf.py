@@ -42,6 +42,7 @@ import xarray as xr
 
 from creepgroan._validate import positive
 from creepgroan.errors import ParameterError
+from creepgroan.io.frf_dataset import FRF_UNITS, RESPONSES, check_response, frf_dataset
 
 __all__ = [
     "FRF_UNITS",
@@ -57,89 +58,8 @@ __all__ = [
     "to_velocity",
 ]
 
-#: Response kinds and the SI unit of their FRF per newton.
-FRF_UNITS: dict[str, str] = {
-    "displacement": "m/N",
-    "velocity": "m/s/N",
-    "acceleration": "m/s^2/N",
-}
-RESPONSES = tuple(FRF_UNITS)
 _POWER = {"displacement": 0, "velocity": 1, "acceleration": 2}
-
-
-def _response(where: str, kind: str) -> str:
-    if kind not in FRF_UNITS:
-        raise ParameterError(where, f"unknown response {kind!r} (allowed: {', '.join(RESPONSES)})")
-    return kind
-
-
-def frf_dataset(
-    frequency,
-    frf,
-    *,
-    response: str = "velocity",
-    coherence=None,
-    estimator: str = "given",
-    averages: int = 0,
-    exponential_tau: float = 0.0,
-    source: str = "",
-) -> xr.Dataset:
-    """Wrap an FRF as the Dataset described in the module docstring.
-
-    Parameters
-    ----------
-    frequency : array_like
-        [Hz], strictly increasing, >= 0.
-    frf : array_like
-        Complex values in the SI unit of ``response`` per newton (:data:`FRF_UNITS`).
-    response : {"displacement", "velocity", "acceleration"}
-    coherence : array_like, optional
-        [-], same length.
-    estimator, averages, exponential_tau, source
-        Attributes (how it was measured; ``exponential_tau`` [s], 0 for none).
-
-    Returns
-    -------
-    xarray.Dataset
-    """
-    _response("response", response)
-    f = np.asarray(frequency, dtype=float)
-    h = np.asarray(frf, dtype=complex)
-    if f.ndim != 1 or h.shape != f.shape:
-        raise ParameterError(
-            "frf", f"frequency and FRF must be 1-d of equal length, got {f.shape}, {h.shape}"
-        )
-    if f.size < 2:
-        raise ParameterError("frf", "needs at least 2 frequencies")
-    if not np.all(np.isfinite(f)):
-        raise ParameterError("frequency", "must be finite (no NaN or inf)")
-    if np.any(np.diff(f) <= 0) or f[0] < 0:
-        raise ParameterError("frequency", "must be >= 0 and strictly increasing")
-    if not np.all(np.isfinite(h)):
-        raise ParameterError("frf", "values must be finite (no NaN or inf)")
-    ds = xr.Dataset(
-        {
-            "frf": (
-                "frequency",
-                h,
-                {"units": FRF_UNITS[response], "long_name": f"{response} per force"},
-            )
-        },
-        coords={"frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"})},
-        attrs={
-            "response": response,
-            "estimator": estimator,
-            "averages": int(averages),
-            "exponential_tau": float(exponential_tau),
-            "source": source,
-        },
-    )
-    if coherence is not None:
-        c = np.asarray(coherence, dtype=float)
-        if c.shape != f.shape or not np.all(np.isfinite(c)):
-            raise ParameterError("coherence", f"expected {f.size} finite values")
-        ds["coherence"] = ("frequency", c, {"units": "1", "long_name": "ordinary coherence"})
-    return ds
+_response = check_response
 
 
 def _records(force, responses, sample_rate) -> tuple[np.ndarray, list[np.ndarray], float]:

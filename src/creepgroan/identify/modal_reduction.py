@@ -44,6 +44,7 @@ import scipy.linalg
 from creepgroan.errors import ParameterError
 from creepgroan.identify import lscf as _lscf
 from creepgroan.identify.rfp import RationalFraction, rfp_fit
+from creepgroan.models import Modal, Mode
 
 __all__ = [
     "IdentifiedMode",
@@ -141,7 +142,6 @@ class IdentifiedMode:
 
     def to_mode(self):
         """The :class:`creepgroan.models.Mode` of a model file (needs ``alpha > 0``)."""
-        from creepgroan.models import Mode
 
         if not self.alpha > 0:
             raise ParameterError(
@@ -554,7 +554,6 @@ def with_modes(model, modes: Sequence):
     -------
     BrakeModel
     """
-    from creepgroan.models import Modal
 
     shaft = getattr(model.structure, "shaft", None)
     if shaft is None:

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from creepgroan.errors import ParameterError
+from creepgroan.io.units import unit_registry
 
 __all__ = [
     "CANONICAL",
@@ -208,7 +209,6 @@ def _number(where: str, value, *, positive: bool = False) -> float:
 def _unit(where: str, value) -> str:
     if not isinstance(value, str):
         raise ParameterError(where, f'expected a unit as a string (e.g. "mrad"), got {value!r}')
-    from creepgroan.io.units import unit_registry
 
     try:
         unit_registry().Unit(value.strip() or "dimensionless")

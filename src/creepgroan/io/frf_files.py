@@ -35,7 +35,8 @@ import numpy as np
 import xarray as xr
 
 from creepgroan.errors import ParameterError
-from creepgroan.identify.frf import FRF_UNITS, RESPONSES, frf_dataset
+from creepgroan.io.frf_dataset import FRF_UNITS, RESPONSES, frf_dataset
+from creepgroan.io.units import unit_registry
 
 __all__ = [
     "UFF_SUFFIXES",
@@ -103,7 +104,7 @@ def write_uff58(
     path : str or Path
         Target file (``.uff``).
     ds : xarray.Dataset
-        An FRF Dataset (:func:`creepgroan.identify.frf.frf_dataset`).
+        An FRF Dataset (:func:`creepgroan.io.frf_dataset.frf_dataset`).
     description : str
         ID line 1 (at most 80 characters).
     response_node, response_direction, reference_node, reference_direction : int
@@ -224,7 +225,6 @@ def list_uff58(path) -> list[str]:
 
 
 def _unit_factor(where: str, unit: str, target: str) -> float:
-    from creepgroan.io.units import unit_registry
 
     ureg = unit_registry()
     text = re.sub(r"(?<![A-Za-z_])g(?![A-Za-z_0-9])", "g0", unit)  # accelerometer g

@@ -57,6 +57,8 @@ from creepgroan.io.channels import (
     dumps_channel_map,
     load_channel_map,
 )
+from creepgroan.io.netcdf import read_netcdf
+from creepgroan.io.units import convert
 
 __all__ = [
     "FORMATS",
@@ -187,7 +189,6 @@ def convert_values(values, unit: str | None, target: str, where: str, what: str 
     ParameterError
         No unit, an unknown unit, or one that does not convert to ``target``.
     """
-    from creepgroan.io.units import convert
 
     suffix = f" ({what})" if what else ""
     x = np.asarray(values, dtype=float)
@@ -472,7 +473,6 @@ def _read_uff(path: str) -> RawFile:
 
 
 def _read_netcdf(path: str) -> RawFile:
-    from creepgroan.io.netcdf import read_netcdf
 
     ds = read_netcdf(path)
     if "time" not in ds.dims:

@@ -55,9 +55,9 @@ from typing import Any
 
 from creepgroan.errors import ParameterError
 from creepgroan.friction import FRICTION_LAWS, FrictionLaw
-from creepgroan.io._suggest import did_you_mean as _did_you_mean
-from creepgroan.io._suggest import type_name as _type_name
-from creepgroan.io._suggest import unknown as _unknown
+from creepgroan.io.suggest import did_you_mean as _did_you_mean
+from creepgroan.io.suggest import type_name as _type_name
+from creepgroan.io.suggest import unknown as _unknown
 from creepgroan.io.units import KEY_UNITS, KeyUnit, convert, convert_key
 from creepgroan.models import STRUCTURES, BrakeModel, Operating, Schedule, Shaft, Structure
 from creepgroan.models.serialize import dump_model

@@ -34,8 +34,16 @@ import numpy as np
 import xarray as xr
 
 from creepgroan.errors import ParameterError
-from creepgroan.io.channels import CANONICAL, STRAIN, ChannelMap, ChannelSpec, dumps_channel_map
+from creepgroan.io.channels import (
+    CANONICAL,
+    STRAIN,
+    ChannelMap,
+    ChannelSpec,
+    TimeSpec,
+    dumps_channel_map,
+)
 from creepgroan.io.measurements import convert_values, detect_format
+from creepgroan.io.netcdf import check_writable, write_netcdf
 
 __all__ = [
     "DEFAULT_CHANNELS",
@@ -183,7 +191,6 @@ def rig_channel_map(
         if name == "time":
             continue
         channels[name] = ChannelSpec(rec.channel, factor=strain_factor if name == STRAIN else None)
-    from creepgroan.io.channels import TimeSpec
 
     time = TimeSpec(channel=layout["time"].channel) if "time" in layout else TimeSpec()
     return ChannelMap(channels, time, "synthetic rig channel map")
@@ -437,7 +444,6 @@ def write_recording(
     Path
         ``path``.
     """
-    from creepgroan.io.netcdf import check_writable, write_netcdf
 
     binary = binary or (format is not None and format.lower() == "uff58b")
     fmt = detect_format(path, format)
@@ -588,7 +594,6 @@ def write_frf_uff(path: str | Path, frf: xr.Dataset, *, binary: bool = False) ->
     (format E13.5, also in 58b): give a frequency step that has at most 6 (1.25 Hz, not
     499/399 Hz), or the axis read back is off by up to 5e-6 relative per step.
     """
-    from creepgroan.io.netcdf import check_writable
 
     path = check_writable(path, str(path))
     if "frequency" not in frf.coords:

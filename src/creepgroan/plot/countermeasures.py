@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -415,7 +416,6 @@ def plot_excitation_study(ds: xr.Dataset) -> Figure:
 
 def save_figure(fig: Figure, path, *, dpi: int = 150):
     """Save ``fig`` to ``path`` (format from the suffix)."""
-    from pathlib import Path
 
     path = Path(path)
     fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")

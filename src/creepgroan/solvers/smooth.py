@@ -97,7 +97,13 @@ class CompiledSystem:
         law: FrictionLaw,
         speed: Schedule,
         normal_force: Schedule,
+        excitation=None,
     ) -> CompiledSystem:
+        """Pack a structure's mechanics, a law and the load schedules for the kernels.
+
+        ``excitation``: None, or ``[a_n, f_n, b_t, f_t]``, the high-frequency excitation
+        block of :func:`creepgroan.solvers._system.pack` (the active pad or carrier).
+        """
         st, sv = speed.arrays()
         ft, fv = normal_force.arrays()
         packed = _system.pack(
@@ -112,8 +118,46 @@ class CompiledSystem:
             sv,
             ft,
             fv,
+            excitation=excitation,
         )
         return cls(mechanics, law, speed, normal_force, packed)
+
+    @property
+    def law_parameters(self) -> slice:
+        """Where the law's ``kernel_params()`` sit in ``packed[0]`` (change them in place
+        to switch the law's parameters between integrations, as the dither staircase does)."""
+        start = int(self.packed[1][_system.OFF_P])
+        return slice(start, start + self.law.kernel_params().size)
+
+    def outputs(self, times, states) -> tuple[np.ndarray, ...]:
+        """Friction force, sliding velocity, speed, normal force and ``dy/dt`` at samples.
+
+        Parameters
+        ----------
+        times : ndarray (k,)
+        states : ndarray (k, n_states)
+
+        Returns
+        -------
+        (friction_force [N], relative_velocity [m/s], speed [rad/s], normal_force [N],
+        state_rates (k, n_states))
+        """
+        times = np.ascontiguousarray(times, dtype=float)
+        n = times.size
+        fr, vel, spd, nf = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        dy = np.empty((n, self.n_states))
+        _system.outputs(times, np.ascontiguousarray(states), *self.packed, fr, vel, spd, nf, dy)
+        return fr, vel, spd, nf, dy
+
+    def jacobians_at(self, speeds, normal_forces, states) -> np.ndarray:
+        """Analytic Jacobians at a batch of (speed, normal force, state) points."""
+        speeds = np.ascontiguousarray(speeds, dtype=float)
+        forces = np.ascontiguousarray(normal_forces, dtype=float)
+        states = np.ascontiguousarray(states, dtype=float)
+        n = states.shape[1]
+        jac = np.empty((forces.size, n, n))
+        _system.jacobians_at(*self.packed, speeds, forces, states, jac)
+        return jac
 
     @property
     def n_states(self) -> int:

@@ -79,8 +79,8 @@ from scipy.linalg import matrix_balance
 from scipy.optimize import brentq
 
 from creepgroan.errors import ParameterError, SolverError
-from creepgroan.friction._base import FrictionLaw
-from creepgroan.models._base import LinearMechanics
+from creepgroan.friction import FrictionLaw
+from creepgroan.models import LinearMechanics
 from creepgroan.models.schedule import Schedule
 
 __all__ = ["REVERSAL", "SLIP", "STICK", "SwitchEvent", "SwitchResult", "solve_switch"]

@@ -1,0 +1,205 @@
+"""The extension contracts: a friction law and a structure defined here, registered by one line
+each, run through the model file, simulate, stability and a map.
+
+Independent truth: each new part is a re-parameterisation of equations the package already
+solves (the law: the bristle kernel with a fixed damping ratio and a lubricated Stribeck
+curve; the structure: the 2-DOF shaft plus pad), so every result must equal the built-in
+part's with the same equations, and the frictionless structure must ring at ``sqrt(k/m)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+import pytest
+
+import creepgroan as cg
+from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
+from creepgroan.analysis.stability import stability
+from creepgroan.friction import FRICTION_LAWS, KERNEL_BRISTLE, Bristle, FrictionLaw
+from creepgroan.io.model_file import dump_model, loads_model, sections
+from creepgroan.models import (
+    STRUCTURES,
+    BrakeModel,
+    LinearMechanics,
+    Operating,
+    Pad,
+    Schedule,
+    Shaft,
+    Structure,
+    TwoDof,
+)
+from creepgroan.models.tables import Table, TableKey
+
+# ------------------------------------------------------------------------------ a new law
+
+
+@dataclass(frozen=True)
+class DampedContact(FrictionLaw):
+    """A LuGre contact written by its damping ratio: ``sigma1 = 2 zeta sqrt(sigma0 m_ref)``."""
+
+    mu_static: float
+    mu_dynamic: float
+    stribeck_velocity: float
+    contact_stiffness: float
+    damping_ratio: float
+    reference_mass: float = 1.0
+
+    name: ClassVar[str] = "damped-contact"
+    kernel_id: ClassVar[int] = KERNEL_BRISTLE
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return ("contact_deflection",)
+
+    @property
+    def state_long_names(self) -> tuple[str, ...]:
+        return ("elastic deflection of the contact",)
+
+    def state_scales(self, friction_force: float) -> np.ndarray:
+        return np.array([friction_force / self.contact_stiffness])
+
+    @property
+    def damping(self) -> float:
+        return 2.0 * self.damping_ratio * math.sqrt(self.contact_stiffness * self.reference_mass)
+
+    def kernel_params(self) -> np.ndarray:
+        return self.equivalent().kernel_params()
+
+    def equivalent(self) -> Bristle:
+        """The built-in law with the same equations (for the checks)."""
+        return Bristle(
+            self.mu_static,
+            self.mu_dynamic,
+            self.stribeck_velocity,
+            2.0,
+            self.contact_stiffness,
+            self.damping,
+        )
+
+    def steady_friction(self, v, normal_force):
+        return self.equivalent().steady_friction(v, normal_force)
+
+    def steady_states(self, v, normal_force):
+        return self.equivalent().steady_states(v, normal_force)
+
+    def stick_states(self, friction_force, normal_force):
+        return self.equivalent().stick_states(friction_force, normal_force)
+
+    def break_away_force(self, normal_force):
+        return self.mu_static * float(normal_force)
+
+
+# ------------------------------------------------------------------------- a new structure
+
+
+@dataclass(frozen=True)
+class SpringPad(Structure):
+    """The shaft plus a pad on a spring, read from a ``[spring]`` table of its own."""
+
+    shaft: Shaft
+    mass: float
+    stiffness: float
+    damping: float = 0.0
+
+    kind: ClassVar[str] = "spring-pad"
+    tables: ClassVar[tuple[Table, ...]] = (
+        Table(
+            "spring",
+            {
+                "mass": TableKey("kg", "a mass"),
+                "stiffness": TableKey("N/m", "a stiffness"),
+                "damping": TableKey("N*s/m", "a damping", required=False),
+            },
+        ),
+    )
+
+    def twin(self) -> TwoDof:
+        """The built-in structure with the same equations (for the checks)."""
+        return TwoDof(self.shaft, Pad(self.mass, self.stiffness, self.damping))
+
+    def mechanics(self) -> LinearMechanics:
+        return self.twin().mechanics()
+
+    def to_tables(self) -> dict[str, Any]:
+        out = self.shaft_table()
+        out["spring"] = {"mass": self.mass, "stiffness": self.stiffness, "damping": self.damping}
+        return out
+
+
+@pytest.fixture
+def registered(monkeypatch):
+    """The one registry line of each (undone after the test)."""
+    monkeypatch.setitem(FRICTION_LAWS, DampedContact.name, DampedContact)
+    monkeypatch.setitem(STRUCTURES, SpringPad.kind, SpringPad)
+
+
+BASE = cg.load_preset("idealized-brake")
+LAW = DampedContact(0.334, 0.325, 0.025, 3.97e8, 0.4, reference_mass=1.0)
+STRUCTURE = SpringPad(BASE.structure.shaft, 6.25, 9.87e6, 3e3)
+
+
+def _pair(speed=0.2, pressure=9.0):
+    op = Operating(Schedule.constant(speed), pressure=Schedule.constant(pressure))
+    new = BrakeModel(STRUCTURE, LAW, op, BASE.pressure_area, name="contract")
+    twin = BrakeModel(STRUCTURE.twin(), LAW.equivalent(), op, BASE.pressure_area, name="twin")
+    return new, twin
+
+
+def test_model_file_round_trip_with_the_new_law_and_structure(registered):
+    new, _ = _pair()
+    text = dump_model(new)
+    assert "[spring]" in text and 'friction = "damped-contact"' in text
+    assert "spring" in sections()
+    again = loads_model(text)
+    assert again == new
+    # Units come from the structure's declaration; an optional key may be left out.
+    edited = text.replace("mass = 6.25", 'mass = "6250 g"').replace("damping = 3000.0\n", "")
+    got = loads_model(edited)
+    assert got.structure.mass == pytest.approx(6.25) and got.structure.damping == 0.0
+    # Unknown keys of the new table get the usual did-you-mean error.
+    with pytest.raises(cg.ParameterError, match=r"spring\.stifness: unknown key"):
+        loads_model(text.replace("stiffness = 9870000.0", "stifness = 9870000.0"))
+    start = text.index("[spring]")
+    without = text[:start] + text[text.index("[friction]") :]
+    with pytest.raises(cg.ParameterError, match=r"missing section \[spring\] for a spring-pad"):
+        loads_model(without)
+
+
+def test_simulate_with_the_new_parts_equals_the_built_in_twin(registered):
+    new, twin = _pair()
+    a = cg.simulate(new, 0.05)
+    b = cg.simulate(twin, 0.05)
+    np.testing.assert_allclose(a.torsion_angle.values, b.torsion_angle.values, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.friction_force.values, b.friction_force.values, atol=1e-6)
+    # The law's internal state appears under its own name and unit.
+    assert a["contact_deflection"].attrs["units"] == "m"
+    assert a["contact_deflection"].attrs["long_name"] == "elastic deflection of the contact"
+    np.testing.assert_array_equal(a["contact_deflection"].values, b["bristle_deflection"].values)
+    assert a.attrs["structure"] == "spring-pad" and a.attrs["friction_law"] == "damped-contact"
+    assert loads_model(a.attrs["model_toml"]) == new  # provenance through the registry
+
+
+def test_stability_and_a_tiny_map_of_the_new_parts(registered):
+    new, twin = _pair()
+    s_new = stability(new, speed=0.2, pressure=6.0)
+    s_twin = stability(twin, speed=0.2, pressure=6.0)
+    np.testing.assert_allclose(
+        np.sort_complex(s_new.eigenvalues), np.sort_complex(s_twin.eigenvalues), rtol=1e-10
+    )
+    grid = MapGrid((0.1, 0.6), (3.0, 9.0))
+    options = MapOptions()
+    m_new = creep_groan_map(new, grid, options, workers=1)
+    m_twin = creep_groan_map(twin, grid, options, workers=1)
+    np.testing.assert_array_equal(m_new.region.values, m_twin.region.values)
+    assert m_new.attrs["structure"] == "spring-pad"
+
+
+def test_the_frictionless_new_structure_rings_at_its_own_frequency(registered):
+    """Independent of any twin: an undamped pad on its spring rings at sqrt(k/m)."""
+    structure = SpringPad(BASE.structure.shaft, 2.0, 8e6, 0.0)
+    lam = np.linalg.eigvals(structure.mechanics().state_matrix)
+    assert np.min(np.abs(np.abs(lam.imag) - 2000.0)) < 1e-6 * 2000.0
