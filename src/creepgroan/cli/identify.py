@@ -10,11 +10,14 @@ operating point) that ``simulate`` and ``map`` take as it is.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 
 from creepgroan.errors import ParameterError
+from creepgroan.io.records import check_target, read_record, write_text_atomic
+
+# ``observe`` reads its records and checks its targets with the same functions.
+_check_target = check_target
+__all__ = ["add_parser", "read_record", "run"]
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -79,91 +82,24 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _check_target(path: str, option: str, suffixes: tuple[str, ...]) -> Path:
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if target.suffix.lower() not in suffixes:
-        raise ParameterError(option, f"expected a file name ending in {' or '.join(suffixes)}")
-    if not parent.is_dir():
-        raise ParameterError(option, f"directory {str(parent)!r} does not exist")
-    if target.is_dir():
-        raise ParameterError(option, f"{path!r} is a directory")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(option, f"directory {str(parent)!r} is not writable")
-    return target
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file beside it (no half-written file)."""
-    tmp = path.parent / f".{path.name}.{os.getpid()}.partial"
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def read_record(path: str, option: str = "DATA", channels: str | None = None):
-    """A record Dataset from a NetCDF result or a rig file (CSV, HDF5, TDMS, UFF).
-
-    Rig files go through :func:`creepgroan.io.measurements.read_measurement` with the
-    channel map ``channels``; a missing ``torsion_rate`` is derived from the angle by the
-    filtered derivative of :mod:`creepgroan.signals.derivative`.
-    """
-    from creepgroan.io.netcdf import read_netcdf
-
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(option, f"{path!r}: no such file")
-    if p.suffix.lower() in (".nc", ".netcdf") and channels is None:
-        return read_netcdf(p)
-    from creepgroan.io.measurements import read_measurement
-    from creepgroan.signals.derivative import torsion_rate
-
-    ds = read_measurement(p, channels)
-    if "torsion_rate" not in ds and "torsion_angle" in ds:
-        ds["torsion_rate"] = torsion_rate(ds)
-    return ds
-
-
 def run(args) -> int:
+    from creepgroan.cli._args import integer, workers
     from creepgroan.cli._common import number
     from creepgroan.identify.bristle import METHODS, identify_bristle, parse_bounds, with_budget
-    from creepgroan.io.model_file import dump_model, loads_model
     from creepgroan.io.presets import resolve_model
 
     if args.method not in METHODS:
         raise ParameterError("--method", f"unknown {args.method!r}; allowed: {', '.join(METHODS)}")
-    try:
-        seed = int(args.seed)
-    except ValueError:
-        raise ParameterError("--seed", f"expected an integer, got {args.seed!r}") from None
-    if args.workers is None:
-        workers = os.cpu_count() or 1
-    else:
-        try:
-            workers = int(args.workers)
-        except ValueError:
-            raise ParameterError(
-                "--workers", f"expected an integer, got {args.workers!r}"
-            ) from None
-        if workers < 1:
-            raise ParameterError("--workers", f"must be >= 1, got {workers}")
+    seed = integer("--seed", args.seed)
     rtol = number("--rtol", args.rtol, positive=True)
     if not rtol < 1:
         raise ParameterError("--rtol", f"must be < 1, got {args.rtol}")
     method = args.method
     if args.max_evaluations is not None:
-        try:
-            method = with_budget(args.method, int(args.max_evaluations))
-        except ValueError:
-            raise ParameterError(
-                "--max-evaluations", f"expected an integer, got {args.max_evaluations!r}"
-            ) from None
+        method = with_budget(method, integer("--max-evaluations", args.max_evaluations))
     bounds = parse_bounds(args.bound)
-    out = _check_target(args.out, "--out", (".toml",))
-    plot = _check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
+    out = check_target(args.out, "--out", (".toml",))
+    plot = check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
     model = resolve_model(args.model, args.set)
     data = read_record(args.data, channels=args.channels)
     result = identify_bristle(
@@ -173,17 +109,14 @@ def run(args) -> int:
         seed=seed,
         window=args.window,
         bounds=bounds or None,
-        workers=workers,
+        workers=workers(args.workers),
         rtol=rtol,
         progress=not args.no_progress,
     )
-    identified = result.to_model()
-    text = dump_model(identified)
-    loads_model(text, identified.name)  # the file must read back as it is
+    text = result.model_text()
     if plot is not None:
-        fig = result.plot()
-        fig.savefig(plot, dpi=150)
+        result.plot().savefig(plot, dpi=150)
     write_text_atomic(out, text)
-    print(result.report())
+    print(result.summary())
     print(f"wrote {out}", file=sys.stderr)
     return 0

@@ -50,9 +50,11 @@ __all__ = [
     "compare_variants",
     "critical_speeds",
     "damping_study",
+    "damping_summary",
     "groan_risk",
     "parameter_sweep",
     "parameter_value",
+    "parse_variations",
     "sweep_table",
     "variant",
 ]
@@ -657,3 +659,70 @@ def sweep_table(sweep: xr.Dataset) -> list[str]:
             f"{'n/a' if math.isnan(rel) else f'{100 * rel:+.1f} %':>8}"
         )
     return lines
+
+
+def damping_summary(ds: xr.Dataset) -> str:
+    """The text of ``creepgroan countermeasure damping``: per damping the groan area and its
+    change, and the critical speeds where :func:`damping_study` computed them."""
+    unit = ds["groan_area"].attrs["units"]
+    critical = ds.attrs.get("critical_load")
+    out = []
+    for k, label in enumerate(ds["variant"].values):
+        sel = ds.isel(variant=k)
+        rel = float(sel["relative_change"])
+        line = (
+            f"{label}: groan area II + III {float(sel['groan_area']):.4g} {unit} "
+            f"({100 * float(sel['groan_fraction']):.1f} % of the envelope"
+            + ("" if k == 0 or math.isnan(rel) else f", {100 * rel:+.1f} %")
+            + ")"
+        )
+        if critical is not None and "omega_c23" in ds:
+            u = ds.attrs["critical_load_units"]
+            line += (
+                f"; at {critical:g} {u}: Omega_c23 {float(sel['omega_c23']):.4g} rad/s, "
+                f"Omega_c12 {float(sel['omega_c12']):.4g} rad/s"
+            )
+        out.append(line)
+    return "\n".join(out)
+
+
+def parse_variations(
+    model: BrakeModel, items: Sequence[str], *, where: str = "vary"
+) -> dict[str, list[float]]:
+    """``KEY=V1,V2,...`` items (model-file keys, ``friction.mu_difference``) as the
+    ``parameters`` of :func:`parameter_sweep`, every variant checked before any map.
+
+    Raises
+    ------
+    ParameterError
+        Located ``<where>``, ``<where> KEY`` (a value that is not a number) or
+        ``<where> KEY=V`` (a variant the model refuses).
+    """
+    parameters: dict[str, list[float]] = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError(where, f"expected KEY=V1,V2,..., got {item!r}")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        if not key or "." not in key:
+            raise ParameterError(where, f"expected section.key=values, got {item!r}")
+        if key in parameters:
+            raise ParameterError(where, f"{key} is given twice")
+        parts = [t.strip() for t in text.split(",") if t.strip()]
+        if not parts:
+            raise ParameterError(
+                f"{where} {key}", f"expected comma-separated numbers, got {text!r}"
+            )
+        try:
+            parameters[key] = [float(t) for t in parts]
+        except ValueError:
+            raise ParameterError(f"{where} {key}", f"expected a number, got {text!r}") from None
+        if not all(math.isfinite(v) for v in parameters[key]):
+            raise ParameterError(f"{where} {key}", f"must be finite, got {text!r}")
+    for key, values in parameters.items():
+        for v in values:
+            try:
+                variant(model, key, v)
+            except ParameterError as exc:
+                raise ParameterError(f"{where} {key}={v:g}", exc.what) from None
+    return parameters

@@ -49,8 +49,10 @@ from creepgroan.countermeasures.dither.averaged import (
     CriticalAmplitudes,
     amplitude_for_factor,
     amplitude_map,
+    amplitude_map_summary,
     critical_amplitudes,
     dither_maps,
+    dither_maps_summary,
     dithered_friction,
     dithered_model,
     static_friction_factor,
@@ -60,11 +62,16 @@ from creepgroan.countermeasures.dither.excitation import (
     Excitation,
     critical_excitation,
     excitation_study,
+    excitation_summary,
     excited_system,
     groan_persists,
     simulate_excited,
 )
-from creepgroan.countermeasures.dither.ramp import VoltageRampResult, voltage_ramp
+from creepgroan.countermeasures.dither.ramp import (
+    VoltageRampResult,
+    default_max_voltage,
+    voltage_ramp,
+)
 
 __all__ = [
     "DIRECTIONS",
@@ -76,12 +83,16 @@ __all__ = [
     "VoltageRampResult",
     "amplitude_for_factor",
     "amplitude_map",
+    "amplitude_map_summary",
     "critical_amplitudes",
     "critical_excitation",
+    "default_max_voltage",
     "dither_maps",
+    "dither_maps_summary",
     "dithered_friction",
     "dithered_model",
     "excitation_study",
+    "excitation_summary",
     "excited_system",
     "groan_persists",
     "simulate_excited",

@@ -517,3 +517,30 @@ def critical_amplitudes(
         return nan if math.isnan(f) else float(amplitude_for_factor(f, direction))
 
     return CriticalAmplitudes(direction, w, force, f23, f12, amp(f23), amp(f12))
+
+
+def dither_maps_summary(ds: xr.Dataset, pad: ActivePad) -> str:
+    """One line per amplitude of :func:`dither_maps`: the cells of each region."""
+    out = []
+    for a in ds["dither_amplitude"].values:
+        sel = ds.sel(dither_amplitude=a)
+        counts = {k: int((sel.region.values == k).sum()) for k in (1, 2, 3, 4)}
+        out.append(
+            f"{pad.symbol} = {a:.4g} ({pad.voltage(a):.4g} V): "
+            f"I {counts[1]}, II {counts[2]}, III {counts[3]}, 4 {counts[4]} cells"
+        )
+    return "\n".join(out)
+
+
+def amplitude_map_summary(ds: xr.Dataset, pad: ActivePad) -> str:
+    """One line per point of :func:`amplitude_map`'s axis: the critical amplitudes, voltages."""
+    axis = next(a for a in _AXES if a in ds.dims)
+    out = []
+    for v, a12, a23 in zip(
+        ds[axis].values, ds["amplitude_c12"].values, ds["amplitude_c23"].values, strict=True
+    ):
+        out.append(
+            f"{axis} {v:.4g}: {pad.symbol}_c12 = {a12:.4g} (U_c1 {pad.voltage(a12):.4g} V), "
+            f"{pad.symbol}_c23 = {a23:.4g} (U_c2 {pad.voltage(a23):.4g} V)"
+        )
+    return "\n".join(out)

@@ -296,6 +296,14 @@ def excitation_study(
     freqs = np.asarray(frequencies, dtype=float).ravel()
     if freqs.size == 0 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
         raise ParameterError("frequencies", "give excitation frequencies > 0 Hz")
+    if direction == "out-of-plane" and bracket[1] >= 1:
+        raise ParameterError("bracket", "the relative normal-force amplitude must stay < 1")
+    if int(iterations) != iterations or not 0 <= iterations <= 30:
+        raise ParameterError("iterations", "must be an integer in [0, 30]")
+    if not duration > observe + 0.1:
+        raise ParameterError(
+            "duration", f"must be > {observe + 0.1:g} s (the last {observe:g} s are observed)"
+        )
     crit = []
     lows = []
     highs = []
@@ -365,3 +373,28 @@ def excitation_study(
         }
     )
     return ds
+
+
+def excitation_summary(ds: xr.Dataset) -> str:
+    """The text of ``creepgroan countermeasure excite``: per frequency, then the averaged model."""
+    direction = ds.attrs.get("excitation.direction", "out-of-plane")
+    unit = "" if direction == "out-of-plane" else " m"
+    out = []
+    for f, a, b_lo, b_hi in zip(
+        ds["frequency"].values,
+        ds["critical_amplitude"].values,
+        ds["bracket_low"].values,
+        ds["bracket_high"].values,
+        strict=True,
+    ):
+        if math.isnan(a):
+            text = f"groan persists up to {b_hi:.4g}{unit}"
+        elif a == 0:
+            text = f"no groan even at {b_lo:.4g}{unit}"
+        else:
+            text = f"groan dies out above {a:.4g}{unit} (bracket {b_lo:.4g}..{b_hi:.4g})"
+        out.append(f"f = {f:g} Hz: {text}")
+    a12 = float(ds["averaged_amplitude_c12"])
+    sym = "alpha" if direction == "out-of-plane" else "beta"
+    out.append(f"averaged model: {sym}_c12 = {a12:.4g} (Eq. {'6.7' if sym == 'alpha' else '6.13'})")
+    return "\n".join(out)

@@ -118,6 +118,10 @@ class VoltageRampResult:
             )
         return out
 
+    def summary(self) -> str:
+        """The text ``creepgroan countermeasure dither`` prints (:meth:`lines`)."""
+        return "\n".join(self.lines())
+
     def to_dataset(self) -> xr.Dataset:
         """The ramp with its detection and the critical voltages, for NetCDF."""
         ds = self.dataset.copy()
@@ -188,7 +192,7 @@ def _check_positive(name: str, value: float, unit: str, allow_zero: bool = False
 def voltage_ramp(
     model: BrakeModel,
     pad: ActivePad,
-    u_max: float,
+    u_max: float | None = None,
     ramp_time: float = 30.0,
     *,
     speed: float | None = None,
@@ -221,8 +225,10 @@ def voltage_ramp(
         A smooth law with a static coefficient: bristle or Prandtl-Tomlinson.
     pad : ActivePad
         Direction and gain [1/V].
-    u_max : float
-        Top voltage amplitude [V]; out of plane ``gain u_max <= 1``.
+    u_max : float, optional
+        Top voltage amplitude [V]; out of plane ``gain u_max <= 1``. Default
+        :func:`default_max_voltage`: 1.5 times the averaged model's ``U_c1`` at the operating
+        point (past the I/II boundary with a margin), at most ``1/gain`` out of plane.
     ramp_time : float
         Time per leg [s].
     speed, pressure, normal_force : float, optional
@@ -262,6 +268,13 @@ def voltage_ramp(
             "(use --set model.friction=bristle, or the averaged maps)",
         )
     dithered_friction(model.friction, 1.0)  # a law with mu_static, else a located error
+    if speed is not None or pressure is not None or normal_force is not None:
+        model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+        speed = pressure = normal_force = None
+    predicted = None
+    if u_max is None:
+        predicted = critical_amplitudes(model, direction=pad.direction)
+        u_max = default_max_voltage(predicted, pad)
     u_max = _check_positive("u_max", u_max, "V")
     _amplitudes("u_max", pad.amplitude(u_max), pad.direction)
     ramp_time = _check_positive("ramp_time", ramp_time, "s")
@@ -390,8 +403,7 @@ def voltage_ramp(
     )
     ds["groan_threshold"] = ("time", threshold * ref, {"units": "rad"})
     ds["groan"] = ("time", groan.astype(bool), {"long_name": "creep groan detected"})
-    predicted = None
-    if predict:
+    if predict and predicted is None:
         predicted = critical_amplitudes(model, direction=pad.direction)
     pressure_bar = float(op.pressure(0.0)) if op.pressure is not None else None
     return VoltageRampResult(
@@ -420,6 +432,29 @@ def voltage_ramp(
             "rtol": float(rtol),
         },
     )
+
+
+def default_max_voltage(predicted: CriticalAmplitudes, pad: ActivePad) -> float:
+    """The default top of a voltage ramp: ``1.5 U_c1`` of the averaged model (past the I/II
+    boundary with a margin, so that the groan surely stops on the way up), at most ``1/gain``
+    out of plane (``alpha <= 1``).
+
+    Raises
+    ------
+    ParameterError
+        The averaged model has no finite ``U_c1`` there (no groan without dither).
+    """
+    u1, _ = predicted.voltages(pad)
+    if not math.isfinite(u1):
+        raise ParameterError(
+            "max-voltage",
+            "the averaged model shows no critical voltage at this operating point (it does "
+            "not groan without dither); give the top voltage",
+        )
+    u_max = 1.5 * u1
+    if pad.direction == "out-of-plane":
+        u_max = min(u_max, 1.0 / pad.gain)
+    return float(u_max)
 
 
 def _nominal_voltage(settle: float, ramp_time: float, hold: float, u_max: float) -> Schedule:

@@ -26,8 +26,10 @@ from creepgroan.identify.bristle.record import (
     prepare_record,
 )
 from creepgroan.identify.bristle.uncertainty import ParameterEstimate, _jacobian, _uncertainty
+from creepgroan.io.model_file import loads_model
 from creepgroan.models import BrakeModel, Operating, Schedule
 from creepgroan.models.brake import BAR
+from creepgroan.models.serialize import dump_model
 
 # ---------------------------------------------------------------------------------------------
 # result
@@ -163,6 +165,21 @@ class BristleIdentification:
             coords={"time": ("time", rec.time, {"units": "s"})},
             attrs={"objective_W": self.objective, "method": self.method},
         )
+
+    def model_text(self, name: str | None = None) -> str:
+        """:meth:`to_model` as model-file text, checked to read back as it is."""
+        identified = self.to_model(name)
+        text = dump_model(identified)
+        loads_model(text, identified.name)
+        return text
+
+    def summary(self) -> str:
+        """The text ``creepgroan identify friction`` prints (:meth:`report`)."""
+        return self.report()
+
+    def to_dataset(self) -> xr.Dataset:
+        """The fit as a Dataset (:meth:`fit_dataset`)."""
+        return self.fit_dataset()
 
     def report(self) -> str:
         """A few lines: objective, each parameter with its 95 % interval and flag."""
