@@ -60,6 +60,7 @@ from creepgroan.identify.bristle.optimisers import (
     DifferentialEvolution,
     GeneticAlgorithm,
     GlobalResult,
+    PopulationGA,
     with_budget,
 )
 from creepgroan.identify.bristle.parameters import PARAMETERS, ParameterSpec, SearchSpace
@@ -85,6 +86,7 @@ __all__ = [
     "GlobalResult",
     "ParameterEstimate",
     "ParameterSpec",
+    "PopulationGA",
     "Record",
     "SearchSpace",
     "autocorrelation_time",

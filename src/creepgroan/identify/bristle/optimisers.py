@@ -141,6 +141,24 @@ class GeneticAlgorithm:
 
 
 @dataclass(frozen=True)
+class PopulationGA(GeneticAlgorithm):
+    """The thesis' genetic algorithm with the population five parameters need.
+
+    Everything as :class:`GeneticAlgorithm` (Table 4.2's generation gap, mutation and
+    crossover) but 100 individuals for 50 generations (``100 + 50 * 80 = 4100``
+    evaluations). Table 4.2's 10 individuals lose their diversity within a few generations
+    (linear ranking, stochastic universal sampling and the reinsertion of 8 offspring
+    leave copies of the best two), after which only mutation moves the population: the
+    search stays in the basin it first fell into. More generations do not help, more
+    individuals do (``docs/identification.md``, ``tests/test_identify_bristle.py``).
+    """
+
+    generations: int = 50
+    individuals: int = 100
+    name: ClassVar[str] = "ga-100"
+
+
+@dataclass(frozen=True)
 class DifferentialEvolution:
     """Differential evolution (:func:`scipy.optimize.differential_evolution`).
 
@@ -259,6 +277,7 @@ METHODS: dict[str, type] = {
     "de": DifferentialEvolution,
     "cma": CMAES,
     "ga": GeneticAlgorithm,
+    "ga-100": PopulationGA,
 }
 
 
