@@ -1,4 +1,4 @@
-"""The thesis' figures reproduced with creepgroan (the guide's gallery), as PNGs.
+"""The thesis' figures reproduced with creepgroan , as PNGs.
 
 Run ``python examples/gallery.py [OUTDIR]`` (default ``out/gallery``); about a minute or
 two on two cores. Each picture is made through the public API; the file names say which

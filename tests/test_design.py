@@ -226,14 +226,6 @@ def test_compare_variants_needs_variants():
 # CLI
 
 
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(
-        creepgroan.cli.main.COMMANDS, "countermeasure", "creepgroan.cli.countermeasure"
-    )
-    return creepgroan.cli.main.main
-
-
 def test_cli_damping_writes_map_and_prints_areas(cli, capsys, tmp_path):
     out, png = tmp_path / "d.nc", tmp_path / "d.png"
     rc = cli([

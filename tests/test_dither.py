@@ -391,14 +391,6 @@ def test_excitation_rejects_bad_input():
 # CLI
 
 
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(
-        creepgroan.cli.main.COMMANDS, "countermeasure", "creepgroan.cli.countermeasure"
-    )
-    return creepgroan.cli.main.main
-
-
 def test_cli_dither_ramp_prints_the_critical_voltages(cli, capsys, tmp_path):
     out, png = tmp_path / "r.nc", tmp_path / "r.png"
     rc = cli([

@@ -205,12 +205,6 @@ def test_segmentation_needs_a_speed(groaning):
 # the command
 
 
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(creepgroan.cli.main.COMMANDS, "detect", "creepgroan.cli.detect")
-    return creepgroan.cli.main.main
-
-
 def test_detect_command_prints_events_and_writes_picture_and_data(tmp_path, capsys, cli, groaning):
     _, sim = groaning
     path = write_recording(sim, tmp_path / "rec.csv", noise=0.01, seed=4)

@@ -181,14 +181,6 @@ def test_boundary_points_from_a_ramp_recording(ramp_csv):
         assert b.p_c12 < truth.hopf < b.p_c23  # hysteresis: region II between them
 
 
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(
-        creepgroan.cli.main.COMMANDS, "map-experimental", "creepgroan.cli.map_experimental"
-    )
-    return creepgroan.cli.main.main
-
-
 def test_map_experimental_command(tmp_path, capsys, cli, ramp_csv):
     table = tmp_path / "points.csv"
     rows = "\n".join(f"{w},{c12(w)},{c23(w)}" for w in SPEEDS)

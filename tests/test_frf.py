@@ -18,7 +18,6 @@ import scipy.integrate
 import scipy.signal
 
 import creepgroan as cg
-import creepgroan.cli.main as cli_main
 from creepgroan.errors import ParameterError
 from creepgroan.identify.frf import (
     frf_dataset,
@@ -531,12 +530,6 @@ def test_negative_alpha_cannot_go_into_a_model():
 
 
 # --------------------------------------------------------------------------- CLI
-
-
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(cli_main.COMMANDS, "fit-frf", "creepgroan.cli.fit_frf")
-    return cli_main.main
 
 
 def _one_error_line(capsys, where: str) -> str:

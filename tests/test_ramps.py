@@ -26,7 +26,6 @@ from creepgroan.analysis.ramps import (
     torsion_equilibrium,
     transitions,
 )
-from creepgroan.cli import main as cli_main
 from creepgroan.errors import ParameterError
 
 FS = 2000.0
@@ -288,12 +287,6 @@ def test_plot_has_the_ramp_and_its_stft(pressure_ramp, tmp_path):
 
 # ---------------------------------------------------------------------------------------------
 # the command line
-
-
-@pytest.fixture
-def cli(monkeypatch):
-    monkeypatch.setitem(cli_main.COMMANDS, "ramp", "creepgroan.cli.ramp")
-    return cli_main.main
 
 
 def _one_error_line(capsys) -> str:

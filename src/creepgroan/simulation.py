@@ -188,6 +188,9 @@ def simulate(
         solver = "switch-closed-form"
     else:
         solver = solver or DEFAULT_SOLVER
+        if atol is None:
+            atol = rtol * system.typical_scales()  # the integrator's own default
+        atol = np.broadcast_to(np.asarray(atol, dtype=float), (system.n_states,)).copy()
         states = run_system(system, init.state, times, rtol, atol, progress, solver)
         stick = friction = None
         solver = solver.name
@@ -200,6 +203,8 @@ def simulate(
             "sample_rate": float(sample_rate),
         }
     )
+    if atol is not None:  # smooth laws: the absolute tolerance of each state
+        ds.attrs["atol"] = atol
     return ds
 
 

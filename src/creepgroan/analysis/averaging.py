@@ -26,7 +26,7 @@ differ, is in ``docs/averaging.md``; the short version:
   the thesis' notation the coefficient of ``A^(2k-1)`` is
   ``gamma (beta omega0)^(2k-1) / (2k-1)! * <C^2k>/(2 pi)``, with ``<C^2k>``
   the *integral* of ``cos^2k`` over one period, ``2 pi (2k-1)!!/(2k)!!``
-  (guide errata 5): ``<C^2k>/(2 pi)`` is then the mean, which is what the
+  (errata 5): ``<C^2k>/(2 pi)`` is then the mean, which is what the
   averaging needs.
 * The slip limit cycle is the nonzero root of ``2 kappa j(a) = a``; it is
   born at the Hopf point ``kappa = 1``:
@@ -42,7 +42,7 @@ differ, is in ``docs/averaging.md``; the short version:
   slip cycle appears on the unstable side. The full averaging integral is
   evaluated by the trapezoidal rule (spectrally accurate for a periodic
   analytic integrand).
-* Stick-slip amplitude, Eq. 3.36 corrected (guide errata 2 and 3): the stick
+* Stick-slip amplitude, Eq. 3.36 corrected (errata 2 and 3): the stick
   phase ends when ``k dtheta + d Omega0 = N mu_s r`` with ``dtheta_dot =
   Omega0``; the undamped slip arc around the centre ``r N mu_c/k`` then has
   the radius ``sqrt((Omega0/omega0)^2 + ((N (mu_s - mu_c) r - d Omega0)/k)^2)``.

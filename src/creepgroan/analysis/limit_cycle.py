@@ -1,6 +1,6 @@
 """The stick-slip limit cycle from a stick initial state, and the regions of the map.
 
-Thesis 3.2.1 (and the guide): region I = stable steady sliding and no
+Thesis 3.2.1: region I = stable steady sliding and no
 stick-slip cycle from a stick start; II = stable steady sliding and a stable
 stick-slip cycle; III = unstable steady sliding and a stable stick-slip cycle.
 Class 4 is an unstable steady sliding whose oscillation never sticks (a pure

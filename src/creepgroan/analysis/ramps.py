@@ -34,7 +34,7 @@ Detection. The equilibrium ``dtheta_eq(t)`` is the static torsion under the stea
 force at the nominal inputs; the envelope is the peak-to-peak value of ``dtheta - dtheta_eq``
 over a centred sliding window of a few shaft periods. A sample is in groan when the window
 holds stick samples (the ``stick`` flag) AND the envelope exceeds ``threshold`` times the
-stick-slip peak-to-peak estimate ``2 sqrt((Omega0/omega0)^2 + (dF r/k_theta)^2)`` (guide errata
+stick-slip peak-to-peak estimate ``2 sqrt((Omega0/omega0)^2 + (dF r/k_theta)^2)`` (errata
 3; ``omega0 = sqrt(k_theta/I)``, ``dF`` = break-away minus kinetic friction force). The two
 centred filters widen a groan interval by half a window on each side; a minimum filter over one
 window takes that back (and drops groan or silence shorter than a window). Each transition

@@ -3,7 +3,7 @@
 The equilibrium of every smooth model is steady sliding at ``v = r Omega0``
 (thesis Eq. 3.44, 5.25); its stability follows from the eigenvalues of the
 Jacobian there (Eq. 3.25, 3.45). The Jacobian is the analytic one of the
-compiled kernel (guide errata 8: never a transcription of the printed
+compiled kernel (errata 8: never a transcription of the printed
 matrices; it is tested against finite differences). The II/III boundary of
 the map of creep groan is where the largest real part crosses zero.
 """

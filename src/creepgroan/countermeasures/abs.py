@@ -19,7 +19,7 @@ pressure ``p_d``. Three parts, each usable alone:
   ECU keeps "creep groan" set until no flagged sample was seen for ``hold_time`` (longer
   than the slip phase between two stick phases, else every slip phase would count as the
   end of groan) and decides once per ``control_period`` whether to release or re-apply.
-* **The pressure** (:func:`abs_pressure`), Eq. 6.19 with the guide's errata 9::
+* **The pressure** (:func:`abs_pressure`), Eq. 6.19 with errata 9 (docs/errata.md)::
 
       dp/dt = -b_de p              with creep groan (release)
       dp/dt = b_in (p_d - p)       without creep groan and p < p_d (re-apply)

@@ -80,7 +80,7 @@ def stribeck_curve(v, mu_static: float, mu_dynamic: float, velocity: float, expo
 
 
 def warn_if_swapped(mu_static: float, mu_dynamic: float) -> None:
-    """Warn that ``mu_s < mu_d`` is legal physics but most likely a swap (guide errata 1)."""
+    """Warn that ``mu_s < mu_d`` is legal physics but most likely a swap (errata 1)."""
     if mu_static < mu_dynamic:
         warnings.warn(
             f"friction: mu_static = {mu_static} < mu_dynamic = {mu_dynamic}: no velocity "

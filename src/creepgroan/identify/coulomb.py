@@ -40,7 +40,7 @@ Two estimates (``method``):
 * ``"slip-arc"``: the exact relations of the piecewise-linear model: ``mu_d = c k_theta /
   (N r)`` from the fitted centre of each arc, and ``mu_s`` from the break-away condition
   ``k_theta dtheta_2 + d_theta beta + I dtheta_dd = mu_s N r`` (the torque the contact holds
-  at the moment it lets go, Eq. 3.3 with guide errata 2). Free of the small-damping
+  at the moment it lets go, Eq. 3.3 with errata 2). Free of the small-damping
   assumption; needs ``d_theta`` and ``I``. The inertia term matters on a rig whose pads sit on
   a compliant carrier (the 2-DOF model, Eq. 3.14-3.15): while sticking, disk and pads vibrate
   together on the carrier, and at break-away ``I dtheta_dd`` is 0.6-1.2 N m on the idealized
@@ -115,7 +115,7 @@ def coulomb_cycle_1dof(
 ) -> dict[str, float]:
     """The stick-slip limit cycle of the 1-DOF Coulomb model in closed form.
 
-    Thesis Eq. 3.4-3.7 with damping (guide errata 2: the stick holds while ``|k_theta dtheta +
+    Thesis Eq. 3.4-3.7 with damping (errata 2: the stick holds while ``|k_theta dtheta +
     d_theta dtheta_dot| <= mu_s N r``). The stick ends at ``dtheta_2 = (mu_s N r - d_theta
     Omega0) / k_theta`` with ``dtheta_dot = Omega0``; the slip is the damped free oscillation
     about ``c = mu_d N r / k_theta`` until ``dtheta_dot`` is back at ``Omega0``, at ``dtheta_1``.

@@ -59,7 +59,7 @@ __all__ = [
     "write_rig_recording",
 ]
 
-#: Channels written by default (those present in the Dataset), as in the issue's CSV example.
+#: Channels written by default (those present in the Dataset), as in docs/measurements.md.
 DEFAULT_CHANNELS = ("torsion_angle", "torsion_rate", "pad_acceleration", "pressure", "speed")
 
 #: Strain-to-angle factor of the synthetic rig [rad per unit strain]: a 45 deg strain gauge

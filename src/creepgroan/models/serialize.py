@@ -8,7 +8,6 @@ file layer. The tables come from the parts' own declarations: the structure's
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from collections.abc import Mapping
 from typing import Any
@@ -81,11 +80,7 @@ def dump_model(model: BrakeModel) -> str:
     structure = model.structure
     tables.append(toml_table("[model]", {"type": structure.kind, "friction": model.friction.name}))
     tables.extend(_structure_tables(structure))
-    # FrictionLaw.to_dict() also walks the ClassVars (name, kernel_id): list real fields.
-    friction = {
-        f.name: float(getattr(model.friction, f.name))
-        for f in dataclasses.fields(model.friction)  # type: ignore[arg-type]
-    }
+    friction = model.friction.to_dict()  # the law's dataclass fields (no ClassVars)
     if friction:
         tables.append(toml_table("[friction]", friction))
     if model.pressure_area is not None:

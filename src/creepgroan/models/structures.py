@@ -9,7 +9,7 @@ State vectors (positions, then their rates):
 
 Sliding velocity ``v = (Omega0 - dtheta_dot) r - xdot`` with ``xdot`` the pad
 velocity entering the contact: ``x_dot`` (two-dof), ``x_pad_dot -
-x_suspension_dot`` (chain, guide errata 7) or the sum of modal velocities.
+x_suspension_dot`` (chain, errata 7) or the sum of modal velocities.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The structure is linear (:class:`~creepgroan.models.LinearMechanics`)::
 
     dx/dt = A x + b_F F_R + b_a dOmega0/dt,      v = r Omega0(t) + c . x
 
-and the friction law is set-valued (thesis Eq. 3.3, with guide errata 2: the
+and the friction law is set-valued (thesis Eq. 3.3, with errata 2: the
 bound is a force, ``mu_s N``)::
 
     slip  (v != 0):  F_R = N(t) mu_k(|v|) sgn(v)
@@ -35,7 +35,7 @@ Stick (Eq. 3.5, 3.7, 3.15, 3.19)
     form. For the 1-DOF model this is ``dtheta_dot = Omega0``, ``F_stick =
     (k dtheta + d Omega0) / r`` (Eq. 3.7, errata 2); for the 2-DOF model it is
     ``(m + I/r^2) xdd + d_x xdot + k_x x = (k_theta dtheta + d_theta
-    dtheta_dot)/r`` with ``F_stick = m xdd + d_x xdot + k_x x`` (guide errata 4,
+    dtheta_dot)/r`` with ``F_stick = m xdd + d_x xdot + k_x x`` (errata 4,
     Eq. 3.15-3.16).
 
 Events

@@ -280,7 +280,7 @@ def record_initial_state(
     with the damping torque the start is the shaft's quasi-static balance
     ``I dtheta_dd = 0`` and the simulator's own ``stick`` state), the pads
     stand still, deflected statically by it (two-dof: ``x0 = F0 / k_x``,
-    guide errata 6: the ``k_r`` of Eq. 4.3 is ``k_x``), and the friction
+    errata 6: the ``k_r`` of Eq. 4.3 is ``k_x``), and the friction
     law's states hold it (bristle: ``z0 = F0 / sigma0``).
 
     Parameters
@@ -427,7 +427,7 @@ def default_bounds(record: Record, model: BrakeModel) -> SearchSpace:
       averaged over whole cycles; the kinetic coefficient lies a little below it);
     * ``mu_s - mu_d``: ``[0, k_theta ptp(dtheta) / (r N)]``: twice the largest
       value the peak-to-peak torsion allows (the stick-slip amplitude in angle is
-      at least ``N (mu_s - mu_d) r / k_theta``, Eq. 3.9 with guide errata 3);
+      at least ``N (mu_s - mu_d) r / k_theta``, Eq. 3.9 with errata 3);
     * ``v_s``: ``[1/30, 30]`` times the mean sliding speed ``r |Omega0|`` (log);
     * ``sigma0``: ``[1e6, 1e10]`` N/m, ``sigma1``: ``[1e2, 1e7]`` N s/m (log).
 
