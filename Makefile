@@ -8,7 +8,7 @@ export MPLBACKEND ?= Agg
 # The matrices here are tiny and the work is spread over processes: BLAS threads only contend.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: demo test lint format bench gallery clean
+.PHONY: demo test lint format bench gallery docs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,15 @@ bench: $(STAMP)
 
 gallery: $(STAMP)
 	$(BIN)/python examples/gallery.py out/gallery
+
+# The API reference (HTML) from the docstrings, under out/api/; not part of `make test`.
+docs: $(STAMP)
+	$(BIN)/python -m pip install -q -e '.[docs]'
+	$(BIN)/pdoc --docformat numpy --output-directory out/api creepgroan creepgroan.errors \
+	    creepgroan.friction creepgroan.signals creepgroan.models creepgroan.solvers \
+	    creepgroan.simulation creepgroan.analysis creepgroan.identify \
+	    creepgroan.countermeasures creepgroan.io creepgroan.plot
+	@echo "API reference: out/api/index.html"
 
 clean:
 	rm -rf $(VENV) out .numba_cache build src/*.egg-info

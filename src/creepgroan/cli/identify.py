@@ -45,7 +45,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--model", required=True, metavar="MODEL", help="preset name or .toml: the structure"
     )
     f.add_argument(
-        "--method", default="de", help="global method: de (default), cma, ga (Table 4.2) or ga-100"
+        "--method", default="cma", help="global method: cma (default), ga-100, de or ga (Table 4.2)"
     )
     f.add_argument("--seed", default="0", help="random seed (0): same seed, same result")
     f.add_argument("--window", metavar="T0:T1", help="time window of the record [s]")

@@ -23,11 +23,15 @@ The parameters live in a box (:func:`default_bounds`); ``v_s``, ``sigma0`` and
 linear one. Every global method works in the unit cube of that box and is an
 object of the :data:`METHODS` registry:
 
-* ``"ga"``: the thesis' binary genetic algorithm (Table 4.2: 200 generations,
-  10 individuals, generation gap 0.8, mutation probability 0.7), written after
-  the MATLAB (Sheffield) genetic algorithm toolbox it names;
-* ``"de"`` (default): differential evolution (:func:`scipy.optimize.differential_evolution`);
-* ``"cma"``: CMA-ES (the ``cma`` package).
+* ``"cma"`` (default): CMA-ES (the ``cma`` package);
+* ``"ga-100"``: the thesis' genetic algorithm with 100 individuals for 50 generations
+  (:class:`PopulationGA`), the population five parameters need;
+* ``"de"``: differential evolution (:func:`scipy.optimize.differential_evolution`);
+* ``"ga"``: the thesis' binary genetic algorithm with Table 4.2's settings (200
+  generations, 10 individuals, generation gap 0.8, mutation probability 0.7), written
+  after the MATLAB (Sheffield) genetic algorithm toolbox it names. Its 10 individuals
+  lose their diversity early: it often ends in a local minimum (``docs/identification.md``
+  compares the methods on a 1-DOF record).
 
 All are followed by a local polish: :func:`scipy.optimize.least_squares` on the
 residual vector ``e`` of Eq. 4.2 at a tighter integrator tolerance, which also

@@ -299,7 +299,7 @@ def identify_bristle(
     data: xr.Dataset | Record,
     model: BrakeModel,
     *,
-    method: str | object = "de",
+    method: str | object = "cma",
     seed: int = 0,
     window: tuple[float, float] | str | None = None,
     bounds: SearchSpace | Mapping[str, tuple[float, float]] | None = None,
@@ -327,8 +327,8 @@ def identify_bristle(
     model : BrakeModel
         Structure (any kind) and operating point where the record lacks one;
         a bristle law there supplies ``alpha`` and ``sigma2`` (else 1 and 0).
-    method : {"de", "cma", "ga"} or a method object
-        Global method (:data:`METHODS`); an object such as
+    method : {"cma", "ga-100", "de", "ga"} or a method object
+        Global method (:data:`METHODS`; ``docs/identification.md`` compares them); an object such as
         ``GeneticAlgorithm(generations=50)`` sets its options.
     seed : int
         Seed of every random choice: same seed, same result.
