@@ -203,3 +203,18 @@ def test_the_frictionless_new_structure_rings_at_its_own_frequency(registered):
     structure = SpringPad(BASE.structure.shaft, 2.0, 8e6, 0.0)
     lam = np.linalg.eigvals(structure.mechanics().state_matrix)
     assert np.min(np.abs(np.abs(lam.imag) - 2000.0)) < 1e-6 * 2000.0
+
+
+def test_the_result_protocol_of_a_stability_result(registered):
+    """summary() is the command's text, to_dataset() holds the same numbers, plot() draws them."""
+    new, _ = _pair()
+    s = stability(new, speed=0.2, pressure=6.0)
+    assert s.summary() == s.report() and "steady sliding is" in s.summary()
+    ds = s.to_dataset()
+    np.testing.assert_array_equal(ds["eigenvalue_real"].values, s.eigenvalues.real)
+    assert list(ds["state"].values)[-1] == "contact_deflection"  # the new law's state name
+    assert ds.attrs["max_real_eigenvalue"] == s.max_real_eigenvalue
+    fig = s.plot()
+    assert (
+        len(fig.axes) == 1 and len(fig.axes[0].collections[0].get_offsets()) == s.eigenvalues.size
+    )

@@ -294,6 +294,10 @@ class RampResult:
         """The nominal ramped input at time(s) ``t`` [unit]."""
         return ramp_schedule(self.low, self.high, self.ramp_time, self.hold)(t)
 
+    def summary(self) -> str:
+        """What ``creepgroan ramp`` prints (:meth:`lines`)."""
+        return "\n".join(self.lines())
+
     def lines(self) -> list[str]:
         """What ``creepgroan ramp`` prints: one line per critical value, then the width."""
         u = self.units

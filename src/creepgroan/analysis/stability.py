@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 from scipy.optimize import brentq
 
 from creepgroan.errors import ParameterError
@@ -52,6 +53,33 @@ class Stability:
     @property
     def stable(self) -> bool:
         return self.max_real_eigenvalue < 0.0
+
+    def summary(self) -> str:
+        """What ``creepgroan stability`` prints (:meth:`report`)."""
+        return self.report()
+
+    def to_dataset(self) -> xr.Dataset:
+        """The equilibrium by state and the eigenvalues (real and imaginary parts)."""
+        return xr.Dataset(
+            {
+                "equilibrium": ("state", np.asarray(self.equilibrium, dtype=float)),
+                "eigenvalue_real": ("mode", self.eigenvalues.real, {"units": "1/s"}),
+                "eigenvalue_imag": ("mode", self.eigenvalues.imag, {"units": "rad/s"}),
+            },
+            coords={"state": ("state", list(self.state_names))},
+            attrs={
+                "speed": float(self.speed),
+                "normal_force": float(self.normal_force),
+                "stable": int(self.stable),
+                "max_real_eigenvalue": self.max_real_eigenvalue,
+            },
+        )
+
+    def plot(self):
+        """The eigenvalues in the complex plane (matplotlib loaded on the call)."""
+        from creepgroan.plot.stability import plot_eigenvalues
+
+        return plot_eigenvalues(self)
 
     def report(self) -> str:
         """A readable multi-line account (what ``creepgroan stability`` prints)."""

@@ -298,6 +298,17 @@ class CoulombIdentification:
         """``mu_d N r / k_theta`` [rad]: the centre of the slip arcs (Fig. 4.1)."""
         return self.mu_dynamic * self.normal_force * self.radius / self.stiffness
 
+    def summary(self) -> str:
+        """The short report (:meth:`lines`)."""
+        return "\n".join(self.lines())
+
+    def plot(self, record: xr.Dataset):
+        """Fig. 4.1: the phase portrait with the stick entries and exits of ``record`` (the
+        Dataset it was identified from)."""
+        from creepgroan.plot.measurements import plot_coulomb_identification
+
+        return plot_coulomb_identification(record, self)
+
     def lines(self) -> list[str]:
         """A short report."""
 
