@@ -44,12 +44,13 @@ import numpy as np
 import scipy.stats
 import xarray as xr
 
-from creepgroan.analysis.ramps import detect_groan, stick_slip_reference, transitions
+from creepgroan.analysis.ramps import stick_slip_reference
 from creepgroan.errors import ParameterError
 from creepgroan.io.measurements import convert_values
 from creepgroan.io.units import convert
 from creepgroan.signals.derivative import lowpass
 from creepgroan.signals.events import find_events, segment_stick_slip
+from creepgroan.signals.groan import detect_groan, transitions
 
 __all__ = [
     "BOUNDARIES",

@@ -14,15 +14,11 @@ import numpy as np
 import xarray as xr
 
 from creepgroan.analysis.ramps import (
-    MIN_DURATION_WINDOWS,
     WINDOW_PERIODS,
     Transition,
-    detect_groan,
     disturbed_schedule,
     stick_slip_reference,
     torsion_equilibrium,
-    transitions,
-    window_samples,
 )
 from creepgroan.countermeasures.dither.averaged import (
     ActivePad,
@@ -34,6 +30,12 @@ from creepgroan.countermeasures.dither.averaged import (
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
+from creepgroan.signals.groan import (
+    MIN_DURATION_WINDOWS,
+    detect_groan,
+    transitions,
+    window_samples,
+)
 from creepgroan.simulation import initial_state, to_dataset
 from creepgroan.solvers.smooth import CompiledSystem, integrate, raise_failure
 

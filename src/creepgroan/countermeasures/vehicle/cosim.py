@@ -14,7 +14,6 @@ import xarray as xr
 from creepgroan.analysis.ramps import (
     DISTURBANCE_STEP,
     WINDOW_PERIODS,
-    detect_groan,
     stick_slip_reference,
     torsion_equilibrium,
 )
@@ -33,6 +32,7 @@ from creepgroan.countermeasures.vehicle.model import (
 from creepgroan.errors import ParameterError, SolverError
 from creepgroan.models import BAR, Schedule
 from creepgroan.models.serialize import dump_model
+from creepgroan.signals.groan import detect_groan
 from creepgroan.simulation import compile_model, initial_state, to_dataset
 from creepgroan.solvers.smooth import CompiledSystem, integrate, raise_failure
 
