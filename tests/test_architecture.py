@@ -175,3 +175,16 @@ def test_private_name_check_catches_a_violation():
     assert _private_owner(module, names) == [
         ("creepgroan.identify.bristle.objective._Evaluator", ("creepgroan", "identify", "bristle"))
     ]
+
+
+def test_below_the_pictures_plot_is_imported_only_when_a_picture_is_asked_for():
+    """The import-linter contract lets result objects' plot() import from plot/ (the one
+    upward edge); this keeps that edge inside functions, so matplotlib never loads with them."""
+    bad = []
+    for rel, tree in _modules():
+        if rel.startswith(("creepgroan/plot/", "creepgroan/cli/")):
+            continue
+        for node, module, _, nested in _imports(tree):
+            if module.startswith("creepgroan.plot") and not nested:
+                bad.append(f"{rel}:{node.lineno}: imports {module} at module level")
+    assert not bad, "\n".join(bad)
