@@ -277,18 +277,19 @@ def _polish(problem: _WithInitialState, v0, rtol: float, max_nfev: int):
     )
 
 
-def _tqdm_progress(desc: str):
+def _tqdm_progress(desc: str, best: Callable[[], float]):
+    """A tqdm bar on stderr fed ``(done, total)``, showing the best ``W`` so far."""
     from tqdm import tqdm
 
     bar = {"bar": None}
 
-    def progress(done: int, total: int, best: float) -> None:
+    def progress(done: int, total: int) -> None:
         if bar["bar"] is None:
             bar["bar"] = tqdm(total=total, desc=desc, unit="sim", leave=False)
         b = bar["bar"]
         b.total = max(b.total, done)
         b.update(done - b.n)
-        b.set_postfix_str(f"W={best:.4g}", refresh=False)
+        b.set_postfix_str(f"W={best():.4g}", refresh=False)
         if done >= b.total:
             b.close()
 
@@ -312,7 +313,7 @@ def identify_bristle(
     shaft_damping: bool = True,
     weak_threshold: float = 0.3,
     require_stick_start: bool = True,
-    progress: bool | Callable[[int, int, float], None] | None = None,
+    progress: bool | Callable[[int, int], None] | None = None,
 ) -> BristleIdentification:
     """Identify ``X = (mu_d, mu_s - mu_d, v_s, sigma0, sigma1)`` from a record (thesis 4.2).
 
@@ -356,7 +357,8 @@ def identify_bristle(
     require_stick_start : bool
         Refuse a record that does not start in a stick phase (:func:`check_stick_start`).
     progress : bool or callable, optional
-        True: a tqdm bar on stderr; a callable gets ``(evaluations, budget, best W)``.
+        True: a tqdm bar on stderr; a callable gets ``(evaluations, budget)`` (the
+        signature of every counted progress in the package).
 
     Returns
     -------
@@ -384,12 +386,13 @@ def identify_bristle(
         model, record, rtol=rtol, initial_fit=initial_fit, shaft_damping=shaft_damping
     )
     dim = len(PARAMETERS)
+    best = {"W": math.inf}
     if progress is True:
-        progress = _tqdm_progress(f"identify ({algo.name})")
+        progress = _tqdm_progress(f"identify ({algo.name})", lambda: best["W"])
     elif progress is False:
         progress = None
     rng = np.random.default_rng(int(seed))
-    with _Evaluator(objective, space, workers, progress, algo.budget(dim)) as evaluate:
+    with _Evaluator(objective, space, workers, progress, algo.budget(dim), best) as evaluate:
         found = algo.minimize(evaluate, dim, rng)
         n_global = evaluate.n_evaluations
         if evaluate.best_u is not None and evaluate.best < found.fun:

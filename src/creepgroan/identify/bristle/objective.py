@@ -197,11 +197,13 @@ class _Evaluator:
     the batch is put back together in order.
     """
 
-    def __init__(self, objective, space, workers: int, progress, budget: int) -> None:
+    def __init__(self, objective, space, workers: int, progress, budget: int, shared=None):
         self.objective = objective
         self.space = space
         self.workers = int(workers)
         self.progress = progress
+        #: ``{"W": best so far}``, updated for whoever shows it (the progress bar).
+        self.shared = {} if shared is None else shared
         self.budget = int(budget)
         self.n_evaluations = 0
         self.best = math.inf
@@ -261,6 +263,7 @@ class _Evaluator:
         i = int(np.argmin(f))
         if f[i] < self.best:
             self.best, self.best_u = float(f[i]), u[i].copy()
+        self.shared["W"] = self.best
         if self.progress is not None:
-            self.progress(self.n_evaluations, self.budget, self.best)
+            self.progress(self.n_evaluations, self.budget)
         return f
