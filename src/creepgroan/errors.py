@@ -39,3 +39,24 @@ class SolverError(CreepgroanError, RuntimeError):
 
 class SuspiciousParameterWarning(UserWarning):
     """A legal but probably mistaken parameter combination (e.g. mu_s < mu_d)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived while a command ran (raised in the main thread, like Ctrl-C).
+
+    A ``KeyboardInterrupt``, so every clean-up path of an interrupt runs; the CLI
+    ends with exit code 143 (128 + SIGTERM) instead of 130.
+    """
+
+
+class WorkLost(CreepgroanError, RuntimeError):
+    """Parallel work could not finish: a worker process or the scheduler went away.
+
+    What was finished is kept (map checkpoints); the message says how to continue.
+    """
+
+
+class DataWarning(SuspiciousParameterWarning):
+    """Input data or saved state looks damaged or unsuitable (a truncated file, a bad
+    checkpoint, a sample rate too low for the model's frequencies); the result may be
+    incomplete or aliased."""

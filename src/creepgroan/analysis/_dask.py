@@ -1,28 +1,111 @@
-"""Running map tiles on a Dask distributed cluster."""
+"""Running map tiles on a Dask distributed cluster.
+
+``address`` is a scheduler (``tcp://host:port``) or ``"local"``: a cluster of worker
+processes started here, on the loopback interface only (scheduler and dashboard bind
+to 127.0.0.1), and closed again when the map ends, however it ends.
+"""
 
 from __future__ import annotations
 
-from creepgroan.errors import ParameterError
+import contextlib
+from collections.abc import Callable
+
+from creepgroan.errors import ParameterError, WorkLost
+
+#: Seconds allowed to reach a scheduler.
+CONNECT_TIMEOUT = 10.0
 
 
-def run_on_cluster(address, func, model, grid, options, todo):
-    """Submit one task per tile to the scheduler at ``address``; yield results as they finish."""
+def _connect(address: str, workers: int):
+    from distributed import Client
+
+    if address == "local":
+        from distributed import LocalCluster
+
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        )
+        try:
+            return Client(cluster, timeout=CONNECT_TIMEOUT), cluster
+        except BaseException:
+            cluster.close()
+            raise
+    if not isinstance(address, str) or "://" not in address:
+        raise ParameterError(
+            "--scheduler", f"expected an address tcp://host:port or 'local', got {address!r}"
+        )
     try:
-        from distributed import Client, as_completed
+        return Client(address, timeout=CONNECT_TIMEOUT), None
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ParameterError("--scheduler", f"cannot reach {address}: {reason}") from None
+
+
+def _wait_for_workers(client, address: str, timeout: float, notify) -> None:
+    if client.scheduler_info().get("workers"):
+        return
+    if notify is not None:
+        notify(f"waiting for workers on the scheduler at {address} (up to {timeout:g} s)")
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise ParameterError(
+            "--scheduler",
+            f"no worker joined the scheduler at {address} within {timeout:g} s "
+            "(--cluster-timeout); start workers with `dask worker ADDRESS`",
+        ) from None
+
+
+def run_on_cluster(
+    address: str,
+    func: Callable,
+    args: tuple,
+    todo,
+    on_result: Callable[[dict], None],
+    *,
+    workers: int = 1,
+    timeout: float = 60.0,
+    notify: Callable[[str], None] | None = None,
+) -> None:
+    """Run ``func(*args, tile)`` for every tile of ``todo`` on the cluster at ``address``.
+
+    ``on_result`` gets each result as it finishes. A scheduler or worker that goes away
+    ends the run with :class:`~creepgroan.errors.WorkLost`; an interrupt cancels the
+    tasks and closes the client (and a local cluster) before it propagates.
+    """
+    try:
+        from distributed import as_completed
+        from distributed.client import FutureCancelledError
+        from distributed.comm.core import CommClosedError
+        from distributed.scheduler import KilledWorker
     except ImportError:  # pragma: no cover - dependency declared
         raise ParameterError("--scheduler", "needs the 'distributed' package") from None
+    client, cluster = _connect(address, workers)
+    futures = []
     try:
-        client = Client(address, timeout=10)
-    except (OSError, TimeoutError) as exc:
-        raise ParameterError("--scheduler", f"cannot reach {address}: {exc}") from None
-    try:
+        _wait_for_workers(client, address, timeout, notify)
         futures = [
-            client.submit(
-                func, model, grid, options, t, pure=False, key=f"creepgroan-tile-{t.index}"
-            )
+            client.submit(func, *args, t, pure=False, key=f"creepgroan-tile-{t.index}")
             for t in todo
         ]
         for fut in as_completed(futures):
-            yield fut.result()
+            on_result(fut.result())
+    except KilledWorker as exc:
+        raise WorkLost(
+            "--scheduler", f"the workers running tile tasks died repeatedly ({exc})"
+        ) from None
+    except (FutureCancelledError, CommClosedError, OSError, TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise WorkLost("--scheduler", f"lost the scheduler at {address} ({reason})") from None
     finally:
-        client.close()
+        with contextlib.suppress(Exception):
+            client.cancel(futures)
+        with contextlib.suppress(Exception):
+            client.close(timeout=5)
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close(timeout=10)

@@ -25,7 +25,10 @@ import hashlib
 import json
 import os
 import shutil
-from collections.abc import Callable, Iterable
+import signal
+import warnings
+import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,7 +45,7 @@ from creepgroan.analysis.limit_cycle import (
     region_of,
 )
 from creepgroan.analysis.stability import max_real_eigenvalues
-from creepgroan.errors import CreepgroanError, ParameterError
+from creepgroan.errors import CreepgroanError, DataWarning, ParameterError, WorkLost
 from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.solvers.smooth import CompiledSystem
 
@@ -169,7 +172,7 @@ class _Line:
             c = self.cycle_at(self.loads[i])
             self.cycles[i] = c
             if c.status != 0:
-                self.failures[i] = f"integrator status {c.status}"
+                self.failures[i] = _failure_reason(c.status, self.loads[i], self.grid.load_kind)
         return self.cycles[i].exists
 
     def first_cycle(self, a: int, b: int, guess: int | None) -> int:
@@ -216,6 +219,24 @@ class _Line:
             else:
                 lo = mid
         return 0.5 * (lo + hi)
+
+
+_STATUS_HINTS = {
+    1: "the cycle is too stiff for the tolerance; try a looser --rtol",
+    2: "the state blew up; check the model's parameters at this point",
+    3: "the cycle search needed too many steps; try a looser --rtol",
+    4: "the Jacobian is singular here; check the model's parameters",
+}
+
+
+def _failure_reason(status: int, load: float, kind: str) -> str:
+    from creepgroan.solvers.radau import STATUS_MESSAGES
+
+    what = STATUS_MESSAGES.get(int(status), f"integrator status {status}")
+    hint = _STATUS_HINTS.get(int(status), "")
+    return f"cycle search at {load:g} {LOAD_UNITS[kind]} failed: {what}" + (
+        f" ({hint})" if hint else ""
+    )
 
 
 def _hopf_loads(line: _Line, maxre: np.ndarray) -> list[float]:
@@ -370,6 +391,66 @@ def _failed_line(n: int, why: str) -> dict:
 
 
 # ----------------------------------------------------------------------------------------
+# Size guard
+# ----------------------------------------------------------------------------------------
+
+#: Largest map computed without ``force=True`` (``--force``), in cells: fast mode ...
+MAX_CELLS = 250_000
+#: ... and exhaustive mode (a cycle search at every cell).
+MAX_CELLS_EXHAUSTIVE = 20_000
+#: Bytes of results per cell (eight numbers and a short failure text).
+BYTES_PER_CELL = 200
+
+
+def map_size(n_speeds: int, n_loads: int) -> tuple[int, int]:
+    """Cells and an estimate of the result's memory [bytes] of an ``n_speeds x n_loads`` map."""
+    cells = int(n_speeds) * int(n_loads)
+    return cells, cells * BYTES_PER_CELL
+
+
+def check_map_size(
+    n_speeds: int, n_loads: int, *, exhaustive: bool = False, force: bool = False
+) -> int:
+    """Refuse a map beyond :data:`MAX_CELLS` (:data:`MAX_CELLS_EXHAUSTIVE`) unless ``force``.
+
+    Also refused with ``force``: results that would not fit into the machine's memory.
+    Returns the number of cells.
+    """
+    cells, nbytes = map_size(n_speeds, n_loads)
+    limit = MAX_CELLS_EXHAUSTIVE if exhaustive else MAX_CELLS
+    mode = "an exhaustive" if exhaustive else "a fast"
+    estimate = f"{n_speeds} x {n_loads} = {cells:.4g} cells, about {_bytes_text(nbytes)} of results"
+    total = _physical_memory()
+    if total and nbytes > 0.5 * total:
+        raise ParameterError(
+            "grid",
+            f"{estimate}: more than half of this machine's memory ({_bytes_text(total)}); "
+            "use a coarser grid",
+        )
+    if cells > limit and not force:
+        raise ParameterError(
+            "grid",
+            f"{estimate}: more than the {limit:,} cells of {mode} map computed without "
+            "--force (force=True); use a coarser grid or add --force",
+        )
+    return cells
+
+
+def _bytes_text(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def _physical_memory() -> int:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 0
+
+
+# ----------------------------------------------------------------------------------------
 # Checkpoints
 # ----------------------------------------------------------------------------------------
 
@@ -388,12 +469,34 @@ def fingerprint(model: BrakeModel, grid: MapGrid, options: MapOptions) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
+def _checksum(arrays: dict) -> str:
+    h = hashlib.sha256()
+    for key in sorted(arrays):
+        if key == "checksum":
+            continue
+        a = np.ascontiguousarray(arrays[key])
+        h.update(f"{key}:{a.dtype.str}:{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 class Checkpoints:
-    """Finished tiles saved beside the output (``<out>.tiles/``), for ``--resume``."""
+    """Finished tiles saved beside the output (``<out>.tiles/``), for ``--resume``.
+
+    Each tile file carries the SHA-256 of its arrays; a tile that is truncated,
+    unreadable or does not match its checksum is recomputed (with a
+    :class:`~creepgroan.errors.DataWarning`). Temporary files of an interrupted save
+    are removed when the checkpoints are opened.
+    """
 
     def __init__(self, directory: str | Path, digest: str, resume: bool) -> None:
         self.dir = Path(directory)
+        self.created = False
         stamp = self.dir / "fingerprint"
+        if self.dir.exists() and not self.dir.is_dir():
+            raise ParameterError(
+                "checkpoints", f"{str(self.dir)!r} exists and is not a directory; remove it"
+            )
         if self.dir.exists() and not resume:
             shutil.rmtree(self.dir)
         if self.dir.exists():
@@ -403,21 +506,51 @@ class Checkpoints:
                     f"the checkpoints in {str(self.dir)!r} belong to another map "
                     "(model, grid or options differ); run without --resume to start over",
                 )
+            for leftover in self.dir.glob("*.tmp.npz"):
+                leftover.unlink(missing_ok=True)
         else:
-            self.dir.mkdir(parents=True)
-            stamp.write_text(digest)
+            try:
+                self.dir.mkdir(parents=True)
+                self.created = True
+                tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_text(digest)
+                os.replace(tmp, stamp)
+            except OSError as exc:
+                self.drop_if_empty()
+                raise ParameterError(
+                    "checkpoints",
+                    f"cannot write {str(self.dir)!r}: {exc.strerror or type(exc).__name__}",
+                ) from None
 
     def path(self, index: int) -> Path:
         return self.dir / f"tile-{index:05d}.npz"
+
+    def count(self) -> int:
+        """Finished tiles on disk."""
+        return sum(1 for _ in self.dir.glob("tile-?????.npz")) if self.dir.is_dir() else 0
 
     def load(self, index: int) -> dict | None:
         p = self.path(index)
         if not p.is_file():
             return None
-        with np.load(p, allow_pickle=False) as z:
-            out = {k: z[k] for k in z.files}
-        out["failure"] = out["failure"].astype(object)
-        out["tile"] = int(out["tile"])
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                out = {k: z[k] for k in z.files}
+            good = "checksum" in out and str(out.pop("checksum")) == _checksum(out)
+            if good:
+                out["failure"] = out["failure"].astype(object)
+                out["tile"] = int(out["tile"])
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+            good = False
+        if not good:
+            warnings.warn(
+                f"checkpoint {str(p)!r} is damaged (truncated or not matching its checksum); "
+                "computing that tile again",
+                DataWarning,
+                stacklevel=2,
+            )
+            p.unlink(missing_ok=True)
+            return None
         return out
 
     def save(self, result: dict) -> None:
@@ -425,8 +558,19 @@ class Checkpoints:
         tmp = p.with_suffix(f".{os.getpid()}.tmp.npz")
         arrays = dict(result)
         arrays["failure"] = np.asarray(result["failure"], dtype=str)
-        np.savez(tmp, **arrays)
-        os.replace(tmp, p)
+        arrays["tile"] = np.asarray(arrays["tile"])
+        arrays["checksum"] = np.asarray(_checksum(arrays))
+        try:
+            np.savez(tmp, **arrays)
+            os.replace(tmp, p)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+
+    def drop_if_empty(self) -> None:
+        """Remove a directory this run created if no tile was finished (a failed start)."""
+        if self.created and self.count() == 0:
+            shutil.rmtree(self.dir, ignore_errors=True)
 
     @staticmethod
     def discard(directory: str | Path | None) -> None:
@@ -440,28 +584,87 @@ class Checkpoints:
 # ----------------------------------------------------------------------------------------
 
 
+def _worker_init() -> None:
+    # The parent decides about Ctrl-C (it ends the workers); a worker that is told to
+    # stop (SIGTERM) ends at once, without a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop_pool(pool) -> None:
+    """End a process pool now: cancel what is queued, terminate and reap the workers."""
+    # Before Python 3.14 (terminate_workers) the executor has no public way to end
+    # running workers; its process table is the only handle on them.
+    table = getattr(pool, "_processes", None) or {}
+    procs = list(table.values())
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.join(timeout=5)
+        if proc.is_alive():  # pragma: no cover - ignored SIGTERM
+            proc.kill()
+            proc.join(timeout=5)
+    pool.shutdown(wait=True)
+
+
+def _run_pool(model, grid, options, todo, workers, on_result) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init
+    )
+    finished = False
+    try:
+        futures = [pool.submit(compute_tile, model, grid, options, t) for t in todo]
+        for fut in as_completed(futures):
+            on_result(fut.result())
+        finished = True
+    except BrokenProcessPool:
+        raise WorkLost("workers", "a worker process was lost (killed, or out of memory)") from None
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            _stop_pool(pool)
+
+
 def _run_tiles(
-    model, grid, options, todo: list[Tile], workers: int, scheduler: str | None
-) -> Iterable[dict]:
+    model,
+    grid,
+    options,
+    todo: list[Tile],
+    workers: int,
+    scheduler: str | None,
+    on_result: Callable[[dict], None],
+    cluster_timeout: float,
+    notify: Callable[[str], None] | None,
+) -> None:
     if not todo:
         return
     if scheduler is not None:
         from creepgroan.analysis._dask import run_on_cluster
 
-        yield from run_on_cluster(scheduler, compute_tile, model, grid, options, todo)
+        run_on_cluster(
+            scheduler,
+            compute_tile,
+            (model, grid, options),
+            todo,
+            on_result,
+            workers=workers,
+            timeout=cluster_timeout,
+            notify=notify,
+        )
         return
     if workers <= 1 or len(todo) == 1:
         for t in todo:
-            yield compute_tile(model, grid, options, t)
+            on_result(compute_tile(model, grid, options, t))
         return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(compute_tile, model, grid, options, t) for t in todo]
-        for fut in as_completed(futures):
-            yield fut.result()
+    _run_pool(model, grid, options, todo, workers, on_result)
 
 
 def creep_groan_map(
@@ -474,6 +677,9 @@ def creep_groan_map(
     checkpoint_dir: str | Path | None = None,
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    force: bool = False,
+    cluster_timeout: float = 60.0,
+    notify: Callable[[str], None] | None = None,
 ) -> xr.Dataset:
     """Compute the map of creep groan of ``model`` over ``grid``.
 
@@ -486,42 +692,87 @@ def creep_groan_map(
     grid : MapGrid
     options : MapOptions, optional
     workers : int, optional
-        Local worker processes (default: all cores).
+        Local worker processes (default: all cores), >= 1.
     scheduler : str, optional
         Address of a Dask distributed scheduler (``tcp://host:port``); tiles
-        run there instead.
+        run there instead. ``"local"`` starts a local Dask cluster of
+        ``workers`` processes on the loopback interface (dashboard on 127.0.0.1).
     checkpoint_dir : path, optional
         Save each finished tile there; with ``resume`` continue from them.
     progress : callable, optional
         ``progress(done_tiles, total_tiles)``.
+    force : bool
+        Compute a grid beyond :data:`MAX_CELLS` (:data:`MAX_CELLS_EXHAUSTIVE` in
+        exhaustive mode) cells.
+    cluster_timeout : float
+        Seconds to wait for a scheduler's first worker [s].
+    notify : callable, optional
+        ``notify(text)`` for messages while waiting (e.g. for workers).
 
     Returns
     -------
     xarray.Dataset
         dims ``speed`` [rad/s] and ``pressure`` [bar] or ``normal_force`` [N].
+
+    Raises
+    ------
+    ParameterError
+        Bad arguments, a grid beyond the size limit, an unreachable scheduler.
+    WorkLost
+        A worker process or the scheduler went away; finished tiles are kept in
+        ``checkpoint_dir`` and ``resume=True`` continues from them.
     """
+    from creepgroan._validate import instance, optional_count, positive
+
+    instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
+    instance("grid", grid, MapGrid, "a MapGrid")
     options = options or MapOptions()
+    instance("options", options, MapOptions, "a MapOptions")
+    workers = optional_count("workers", workers) or os.cpu_count() or 1
+    cluster_timeout = positive("cluster_timeout", cluster_timeout, " s")
     if grid.load_kind == "pressure" and model.pressure_area is None:
         raise ParameterError("brake.pressure_area", "a map over pressure needs the pressure area")
-    workers = workers or os.cpu_count() or 1
+    check_map_size(*grid.shape, exhaustive=options.exhaustive, force=force)
     all_tiles = tiles(grid, options)
     results: dict[int, dict] = {}
     ckpt = None
     if checkpoint_dir is not None:
         ckpt = Checkpoints(checkpoint_dir, fingerprint(model, grid, options), resume)
-        for t in all_tiles:
-            r = ckpt.load(t.index)
-            if r is not None:
-                results[t.index] = r
-    if progress is not None:
-        progress(len(results), len(all_tiles))
-    todo = [t for t in all_tiles if t.index not in results]
-    for res in _run_tiles(model, grid, options, todo, workers, scheduler):
-        results[int(res["tile"])] = res
+    try:
         if ckpt is not None:
-            ckpt.save(res)
+            for t in all_tiles:
+                r = ckpt.load(t.index)
+                if r is not None:
+                    results[t.index] = r
         if progress is not None:
             progress(len(results), len(all_tiles))
+
+        def on_result(res: dict) -> None:
+            results[int(res["tile"])] = res
+            if ckpt is not None:
+                ckpt.save(res)
+            if progress is not None:
+                progress(len(results), len(all_tiles))
+
+        todo = [t for t in all_tiles if t.index not in results]
+        _run_tiles(
+            model, grid, options, todo, workers, scheduler, on_result, cluster_timeout, notify
+        )
+    except WorkLost as exc:
+        if ckpt is not None:
+            ckpt.drop_if_empty()
+        if ckpt is not None and ckpt.count():
+            kept = (
+                f"; {ckpt.count()} of {len(all_tiles)} tiles are kept in {str(ckpt.dir)!r}: "
+                "run again with --resume (resume=True) to continue"
+            )
+        else:
+            kept = "; no tile was finished"
+        raise WorkLost(exc.where, exc.what + kept) from None
+    except BaseException:
+        if ckpt is not None:
+            ckpt.drop_if_empty()
+        raise
     ds = assemble(model, grid, options, [results[t.index] for t in all_tiles])
     return ds
 

@@ -31,7 +31,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:port) to run tiles on"
     )
     p.add_argument(
+        "--cluster-timeout",
+        metavar="T",
+        default="60",
+        help="seconds to wait for the scheduler's first worker (60)",
+    )
+    p.add_argument(
         "--resume", action="store_true", help="continue from the checkpoints beside --out"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="compute a grid beyond the size limit (docs/map.md: 250,000 cells, 20,000 exhaustive)",
     )
     p.add_argument(
         "--exhaustive", action="store_true", help="full cycle search at every cell (the check)"
@@ -74,9 +85,16 @@ def run(args) -> int:
     import numpy as np
 
     from creepgroan.analysis.limit_cycle import REGION_NAMES, CycleSettings
-    from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
-    from creepgroan.cli._common import number
-    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.analysis.maps import (
+        Checkpoints,
+        MapGrid,
+        MapOptions,
+        check_map_size,
+        creep_groan_map,
+    )
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer, number
+    from creepgroan.errors import Terminated
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
     speed = parse_range("--speed", args.speed)
@@ -86,53 +104,81 @@ def run(args) -> int:
         kind, load = "pressure", parse_range("--pressure", args.pressure)
     else:
         kind, load = "normal_force", parse_range("--normal-force", args.normal_force)
+    check_map_size(speed[2], load[2], exhaustive=args.exhaustive, force=args.force)
     workers = None
     if args.workers is not None:
-        workers = int(number("--workers", args.workers, positive=True))
+        workers = integer("--workers", args.workers, minimum=1)
     rtol = number("--rtol", args.rtol, positive=True)
+    cluster_timeout = number("--cluster-timeout", args.cluster_timeout, positive=True)
     if args.resume and not args.out:
         raise ParameterError("--resume", "needs --out (the checkpoints live beside it)")
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_writable(args.plot, "--plot")
-    model = resolve_model(args.model, args.set)
-    grid = MapGrid(
-        tuple(np.linspace(*speed)) if speed[2] > 1 else (speed[0],),
-        tuple(np.linspace(*load)) if load[2] > 1 else (load[0],),
-        kind,
-    )
-    options = MapOptions(exhaustive=args.exhaustive, cycle=CycleSettings(rtol=rtol))
     checkpoint = f"{args.out}.tiles" if args.out else None
-    bar = _Progress()
-    try:
-        ds = creep_groan_map(
-            model,
-            grid,
-            options,
-            workers=workers,
-            scheduler=args.scheduler,
-            checkpoint_dir=checkpoint,
-            resume=args.resume,
-            progress=bar,
+    if checkpoint is not None and os.path.exists(checkpoint) and not os.path.isdir(checkpoint):
+        raise ParameterError(
+            "--out", f"{checkpoint!r} (the checkpoints of {args.out!r}) is not a directory"
         )
-    finally:
-        bar.close()
-    if args.out:
-        write_netcdf(ds, args.out)
-        from creepgroan.analysis.maps import Checkpoints
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        grid = MapGrid(
+            tuple(np.linspace(*speed)) if speed[2] > 1 else (speed[0],),
+            tuple(np.linspace(*load)) if load[2] > 1 else (load[0],),
+            kind,
+        )
+        options = MapOptions(exhaustive=args.exhaustive, cycle=CycleSettings(rtol=rtol))
+        bar = _Progress()
+        try:
+            ds = creep_groan_map(
+                model,
+                grid,
+                options,
+                workers=workers,
+                scheduler=args.scheduler,
+                checkpoint_dir=checkpoint,
+                resume=args.resume,
+                progress=bar,
+                force=args.force,
+                cluster_timeout=cluster_timeout,
+                notify=bar.message,
+            )
+        except KeyboardInterrupt as exc:
+            bar.close()
+            outs.rollback()
+            signal_name = "SIGTERM" if isinstance(exc, Terminated) else "Ctrl-C"
+            print(f"error: map: stopped by {signal_name}; {_kept(checkpoint)}", file=sys.stderr)
+            return 143 if isinstance(exc, Terminated) else 130
+        finally:
+            bar.close()
+        if out is not None:
+            write_netcdf(ds, out)
+        if plot is not None:
+            from creepgroan.plot.maps import save_map_plot
 
+            save_map_plot(ds, plot)
+    if checkpoint is not None:
         Checkpoints.discard(checkpoint)
-    if args.plot:
-        from creepgroan.plot.maps import save_map_plot
-
-        save_map_plot(ds, args.plot)
     counts = {REGION_NAMES[k]: int((ds.region.values == k).sum()) for k in REGION_NAMES}
     print(
         f"map: {grid.shape[0]} x {grid.shape[1]} cells ({ds.attrs['mode']}); "
         + ", ".join(f"{k}: {v}" for k, v in counts.items() if v)
     )
+    failed = ds.failure.values[ds.region.values == 0]
+    if failed.size:
+        reasons = sorted(set(str(x) for x in failed if str(x)))
+        print(f"failed cells: {failed.size}; " + "; ".join(reasons[:3]), file=sys.stderr)
     return 0
+
+
+def _kept(checkpoint: str | None) -> str:
+    from pathlib import Path
+
+    if checkpoint is None:
+        return "no checkpoints (give --out to keep finished tiles)"
+    n = len(list(Path(checkpoint).glob("tile-?????.npz"))) if Path(checkpoint).is_dir() else 0
+    if not n:
+        return "no tile was finished"
+    return f"{n} finished tiles are kept in {checkpoint!r}; run again with --resume to continue"
 
 
 class _Progress:
@@ -155,6 +201,10 @@ class _Progress:
         self._bar.n = done
         self._bar.refresh()
 
+    def message(self, text: str) -> None:
+        print(f"map: {text}", file=sys.stderr, flush=True)
+
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
+            self._bar = None

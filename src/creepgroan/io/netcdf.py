@@ -15,15 +15,27 @@ ENGINE = "h5netcdf"
 
 
 def check_writable(path: str | Path, where: str = "out") -> Path:
-    """Fail early (before any work) if ``path`` cannot be written."""
+    """Fail early (before any work) if ``path`` cannot be written.
+
+    The check creates (and removes) a file beside ``path``: asking ``os.access``
+    is not enough, it says yes to root for ``/proc`` and ``/sys``.
+    """
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
+    if not parent.exists():
         raise ParameterError(where, f"directory {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise ParameterError(where, f"{str(parent)!r} is not a directory")
     if path.is_dir():
         raise ParameterError(where, f"{str(path)!r} is a directory; give a file name")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(where, f"directory {str(parent)!r} is not writable")
+    probe = parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.probe"
+    try:
+        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+    except OSError as exc:
+        raise ParameterError(
+            where, f"cannot write {str(path)!r}: {exc.strerror or type(exc).__name__}"
+        ) from None
+    os.unlink(probe)
     return path
 
 
@@ -50,14 +62,19 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     path = check_writable(path)
     # A fresh name beside the target, created with the usual permissions (umask applies).
     tmp = str(path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
-    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
-        _encodable(ds).to_netcdf(tmp, engine=ENGINE)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+        try:
+            _encodable(ds).to_netcdf(tmp, engine=ENGINE)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+    except OSError as exc:
+        raise ParameterError(
+            str(path), f"cannot write: {exc.strerror or type(exc).__name__}"
+        ) from None
     return path
 
 
