@@ -77,9 +77,10 @@ def instance(where: str, value, kind, what: str):
 
 def real(where: str, value, what: str = "a number") -> float:
     """A finite real number given as a number (not a text, not a list, not a bool)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(
-        value, (int, float, np.integer, np.floating)
-    ):
+    scalar = isinstance(value, (int, float, np.integer, np.floating)) or (
+        isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
+    )
+    if isinstance(value, (bool, np.bool_)) or not scalar:
         raise ParameterError(where, f"expected {what}, got {type_name(value)}")
     return finite(where, value)
 

@@ -8,6 +8,7 @@ event-driven switch method with closed-form phases.
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -88,6 +89,62 @@ def initial_state(system: CompiledSystem, kind: str, t0: float = 0.0) -> Initial
     return InitialState(np.concatenate([np.zeros(m), qd, np.zeros(law.n_states)]), stick=True)
 
 
+#: Most output samples of a simulation without ``force=True`` (``--force``).
+MAX_SAMPLES = 10_000_000
+#: Output samples per period of the shaft's torsional eigenfrequency, at least.
+SAFE_SAMPLES_PER_PERIOD = 10
+#: Bytes per output sample (state, derived variables and their copies).
+BYTES_PER_SAMPLE = 400
+
+
+def check_samples(
+    duration: float, sample_rate: float, *, force: bool = False, where: str = "sample_rate"
+) -> int:
+    """Refuse more than :data:`MAX_SAMPLES` output samples unless ``force``; returns them.
+
+    Also refused with ``force``: an output that would take more than half the memory.
+    """
+    n = duration * sample_rate + 1
+    nbytes = n * BYTES_PER_SAMPLE
+    estimate = (
+        f"{duration:g} s at {sample_rate:g} Hz is {n:.4g} samples (about {nbytes / 1e9:.3g} GB)"
+    )
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        total = 0
+    if total and nbytes > 0.5 * total:
+        raise ParameterError(
+            where, f"{estimate}: more than half of this machine's memory; lower the sample rate"
+        )
+    if n > MAX_SAMPLES and not force:
+        raise ParameterError(
+            where,
+            f"{estimate}: more than {MAX_SAMPLES:.0e} samples; lower the sample rate or the "
+            "duration, or add --force (force=True)",
+        )
+    return int(n)
+
+
+def check_aliasing(model: BrakeModel, sample_rate: float, *, force: bool = False) -> None:
+    """Refuse a sample rate below ``SAFE_SAMPLES_PER_PERIOD`` x the torsional eigenfrequency.
+
+    The stick-slip frequency lies below the shaft's torsional eigenfrequency
+    ``sqrt(k / J) / (2 pi)`` and rises toward it with the speed (thesis 4.2.3); a
+    coarser record aliases the oscillation and hides the stick phases.
+    """
+    shaft = model.structure.shaft
+    f = float(np.sqrt(shaft.stiffness / shaft.inertia) / (2 * np.pi))
+    need = SAFE_SAMPLES_PER_PERIOD * f
+    if sample_rate < need and not force:
+        raise ParameterError(
+            "sample_rate",
+            f"{sample_rate:g} Hz is below {SAFE_SAMPLES_PER_PERIOD} x the shaft's torsional "
+            f"eigenfrequency ({f:.3g} Hz): the stick-slip would alias; use >= {need:.3g} Hz, "
+            "or add --force (force=True)",
+        )
+
+
 def compile_model(model: BrakeModel) -> CompiledSystem:
     """The compiled system of ``model`` at its operating point."""
     return CompiledSystem.from_parts(
@@ -112,6 +169,7 @@ def simulate(
     stick_tolerance: float = 0.01,
     progress: Callable[[float], None] | None = None,
     solver=None,
+    force: bool = False,
 ) -> xr.Dataset:
     """Simulate ``model`` for ``duration`` seconds.
 
@@ -141,20 +199,31 @@ def simulate(
     solver : solver object, optional
         The stiff integrator for smooth laws: ``creepgroan.solvers.smooth.Radau5()``
         (default), ``Rodas4()`` or ``Rodas5P()`` (see ``docs/solvers.md``).
+    force : bool
+        Run beyond :data:`MAX_SAMPLES` samples, or at a sample rate below
+        :data:`SAFE_SAMPLES_PER_PERIOD` samples per period of the shaft's torsional
+        eigenfrequency (see :func:`check_aliasing`).
 
     Returns
     -------
     xarray.Dataset
         See ``docs/dataset-schema.md``.
     """
-    if not np.isfinite(duration) or duration <= 0:
-        raise ParameterError("duration", f"must be a finite time > 0 s, got {duration}")
-    if not np.isfinite(sample_rate) or sample_rate <= 0:
-        raise ParameterError("sample-rate", f"must be > 0 Hz, got {sample_rate}")
+    from creepgroan._validate import instance, real, real_positive, tolerance
+
+    instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
+    duration = real_positive("duration", duration, " s")
+    sample_rate = real_positive("sample_rate", sample_rate, " Hz")
+    rtol = real_positive("rtol", rtol)
+    if atol is not None:
+        atol = tolerance("atol", atol)
+    stick_tolerance = real("stick_tolerance", stick_tolerance)
+    check_samples(duration, sample_rate, force=force)
     if not 0 < stick_tolerance < 1:
         raise ParameterError("stick-tolerance", f"must lie in (0, 1), got {stick_tolerance}")
     if speed is not None or pressure is not None or normal_force is not None:
         model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+    check_aliasing(model, sample_rate, force=force)
     system = compile_model(model)
     init = initial_state(system, initial)
     n_samples = int(np.floor(duration * sample_rate + 1e-9)) + 1

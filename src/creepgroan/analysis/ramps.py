@@ -598,6 +598,10 @@ def _decimate(ds: xr.Dataset, q: int) -> xr.Dataset:
     any_stick = scipy.ndimage.maximum_filter1d(stick, q, origin=-(q // 2), mode="nearest") > 0
     out = ds.isel(time=slice(None, None, q))
     out["stick"] = ("time", any_stick[::q], dict(ds["stick"].attrs))
+    if "sample_rate" in ds.attrs:
+        # the rate of the samples stored, not of the simulation behind them
+        out.attrs["simulation_sample_rate"] = float(ds.attrs["sample_rate"])
+        out.attrs["sample_rate"] = float(ds.attrs["sample_rate"]) / q
     return out
 
 

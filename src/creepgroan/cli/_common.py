@@ -201,12 +201,14 @@ class Outputs:
                 try:
                     self._commit()
                 except OSError as err:
+                    error = self._as_error(err)
                     self.rollback()
-                    raise self._as_error(err) from None
+                    raise error from None
                 return False
+            error = self._as_error(exc) if isinstance(exc, OSError) else None
             self.rollback()
-            if isinstance(exc, OSError):
-                raise self._as_error(exc) from None
+            if error is not None:
+                raise error from None
             return False
         finally:
             if self._previous_handler is not None:

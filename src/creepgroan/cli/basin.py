@@ -32,14 +32,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from creepgroan.analysis.basin import basin_boundary
-    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_writable(args.plot, "--plot")
-    model = resolve_model(args.model, args.set)
     speed = None if args.speed is None else number("--speed", args.speed, positive=True)
     p = None if args.pressure is None else number("--pressure", args.pressure, nonnegative=True)
     f = (
@@ -47,14 +43,18 @@ def run(args) -> int:
         if args.normal_force is None
         else number("--normal-force", args.normal_force, nonnegative=True)
     )
-    model = model.at(speed=speed, pressure=p, normal_force=f)
-    ds = basin_boundary(model)
-    if args.out:
-        write_netcdf(ds, args.out)
-    if args.plot:
-        from creepgroan.plot.basin import plot_basin
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        model = model.at(speed=speed, pressure=p, normal_force=f)
+        ds = basin_boundary(model)
+        if out is not None:
+            write_netcdf(ds, out)
+        if plot is not None:
+            from creepgroan.plot.basin import plot_basin
 
-        plot_basin(ds).savefig(args.plot, dpi=150)
+            save_figure(plot_basin(ds), plot)
     region = "II (equilibrium and stick-slip cycle coexist)" if ds.attrs["region"] == 2 else "I"
     print(
         f"region {region}; critical point ({ds.attrs['critical_angle']:.6g} rad, "

@@ -6,6 +6,9 @@ import argparse
 
 from creepgroan.errors import ParameterError
 
+#: Most points of a sweep (each one is a cycle search).
+MAX_POINTS = 2000
+
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
@@ -52,7 +55,8 @@ def run(args) -> int:
     import numpy as np
 
     from creepgroan.analysis.bifurcation import bifurcation
-    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
     speeds = _value_or_sweep("--speed", args.speed, args.log)
@@ -60,18 +64,22 @@ def run(args) -> int:
     forces = _value_or_sweep("--normal-force", args.normal_force, args.log)
     if sum(np.ndim(x) == 1 for x in (speeds, pressures, forces) if x is not None) != 1:
         raise ParameterError("bifurcation", "sweep exactly one quantity (A:B:N)")
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_writable(args.plot, "--plot")
-    model = resolve_model(args.model, args.set)
-    ds = bifurcation(model, speeds=speeds, pressures=pressures, normal_forces=forces)
-    if args.out:
-        write_netcdf(ds, args.out)
-    if args.plot:
-        from creepgroan.plot.bifurcation import plot_bifurcation
+    n = max(np.size(x) for x in (speeds, pressures, forces) if x is not None)
+    if n > MAX_POINTS:
+        raise ParameterError(
+            "bifurcation", f"{n} points: more than {MAX_POINTS} (each needs a cycle search)"
+        )
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        ds = bifurcation(model, speeds=speeds, pressures=pressures, normal_forces=forces)
+        if out is not None:
+            write_netcdf(ds, out)
+        if plot is not None:
+            from creepgroan.plot.bifurcation import plot_bifurcation
 
-        plot_bifurcation(ds).savefig(args.plot, dpi=150)
+            save_figure(plot_bifurcation(ds), plot)
     name = ds.attrs["swept"]
     names = {0: "failed", 1: "I", 2: "II", 3: "III", 4: "4"}
     unit = ds[name].attrs["units"]

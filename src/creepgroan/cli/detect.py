@@ -6,8 +6,6 @@ Registered in ``creepgroan.cli.main.COMMANDS`` as ``"detect": "creepgroan.cli.de
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from creepgroan.cli._common import number
@@ -45,7 +43,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--k", metavar="K", default="4", help="stick threshold in noise standard deviations (4)"
     )
     p.add_argument(
-        "--cutoff", metavar="HZ", default="500", help="low-pass of the torsion rate [Hz] (500)"
+        "--cutoff",
+        metavar="HZ",
+        help="low-pass of the torsion rate [Hz] (500, at most a quarter of the sample rate)",
     )
     p.add_argument(
         "--rate",
@@ -60,71 +60,54 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def check_plot_path(path: str) -> Path:
+    """Fail early if ``path`` is not a writable picture file name (.png, .pdf, .svg)."""
+    from creepgroan.cli._common import PICTURES
     from creepgroan.errors import ParameterError
     from creepgroan.io.netcdf import check_writable
 
-    out = check_writable(path, "--plot")
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+    if Path(path).suffix.lower() not in PICTURES:
         raise ParameterError("--plot", f"expected a .png (or .pdf, .svg) file name, got {path!r}")
-    return out
-
-
-def render(fig, path: Path) -> str:
-    """Save ``fig`` to a temporary file beside ``path``; the caller renames it at the end."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=150, format=path.suffix.lstrip(".").lower())
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return tmp
+    return check_writable(path, "--plot")
 
 
 def run(args) -> int:
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
     from creepgroan.errors import ParameterError
     from creepgroan.io.measurements import read_measurement
-    from creepgroan.io.netcdf import check_writable, write_netcdf
-    from creepgroan.signals.events import detect
+    from creepgroan.io.netcdf import write_netcdf
+    from creepgroan.signals.events import DEFAULT_CUTOFF, detect
 
     speed = number("--speed", args.speed) if args.speed is not None else None
     radius = number("--radius", args.radius, positive=True) if args.radius is not None else None
     if radius is not None and args.model is not None:
         raise ParameterError("--radius", "give --model or --radius, not both")
     k = number("--k", args.k, positive=True)
-    cutoff = number("--cutoff", args.cutoff, positive=True)
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_plot_path(args.plot)
-    if args.model is not None:
-        from creepgroan.io.presets import resolve_model
+    cutoff = None if args.cutoff is None else number("--cutoff", args.cutoff, positive=True)
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = None
+        if args.model is not None:
+            from creepgroan.io.presets import resolve_model
 
-        radius = float(resolve_model(args.model, []).structure.shaft.radius)
-    ds = read_measurement(args.file, args.channels, format=args.format)
-    fs = float(ds.attrs["sample_rate"])
-    if cutoff >= 0.45 * fs:
-        raise ParameterError(
-            "--cutoff", f"{cutoff:g} Hz must lie below 0.45 x the sample rate ({0.45 * fs:g} Hz)"
-        )
-    detection = detect(ds, speed=speed, radius=radius, k=k, cutoff=cutoff, rate=args.rate)
-    tmp_png = None
-    try:
-        if args.plot:
+            model = resolve_model(args.model, [])
+            radius = float(model.structure.shaft.radius)
+        ds = read_measurement(args.file, args.channels, format=args.format)
+        fs = float(ds.attrs["sample_rate"])
+        if cutoff is None:
+            cutoff = min(DEFAULT_CUTOFF, 0.25 * fs)
+        if cutoff >= 0.45 * fs:
+            raise ParameterError(
+                "--cutoff",
+                f"{cutoff:g} Hz must lie below 0.45 x the sample rate ({0.45 * fs:g} Hz)",
+            )
+        detection = detect(ds, speed=speed, radius=radius, k=k, cutoff=cutoff, rate=args.rate)
+        if plot is not None:
             from creepgroan.plot.measurements import plot_events
 
-            tmp_png = render(plot_events(ds, detection), Path(args.plot))
-        if args.out:
-            write_netcdf(detection.to_dataset(ds), args.out)
-        if tmp_png is not None:
-            os.replace(tmp_png, args.plot)
-            tmp_png = None
-    finally:
-        if tmp_png is not None and os.path.exists(tmp_png):
-            os.unlink(tmp_png)
+            save_figure(plot_events(ds, detection), plot)
+        if out is not None:
+            write_netcdf(detection.to_dataset(ds), out)
     for line in detection.lines():
         print(line)
     return 0

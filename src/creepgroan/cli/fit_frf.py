@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import os
 import sys
-import uuid
 from pathlib import Path
 
 from creepgroan.cli._common import number
@@ -71,18 +68,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _writable(path: str, option: str) -> Path:
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(option, f"directory {str(parent)!r} does not exist")
-    if target.is_dir():
-        raise ParameterError(option, f"{path!r} is a directory; give a file name")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(option, f"directory {str(parent)!r} is not writable")
-    return target
-
-
 def _band(text: str | None) -> tuple[float, float] | None:
     if text is None:
         return None
@@ -132,21 +117,9 @@ def _index(option: str, text: str | None) -> int | None:
     return i
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial"
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-
-
 def run(args) -> int:
-    from creepgroan.identify.frf import RESPONSES, relative_frf, to_velocity
-    from creepgroan.identify.modal_reduction import fit_frf, modes_toml, reduce_modes
-    from creepgroan.io.frf_files import read_frf
+    from creepgroan.cli._common import PICTURES, TOML, Outputs
+    from creepgroan.identify.frf import RESPONSES
 
     if args.method not in ("lscf", "rfp"):
         raise ParameterError("--method", f"expected lscf or rfp, got {args.method!r}")
@@ -170,9 +143,19 @@ def run(args) -> int:
         tau = number("--exponential-tau", args.exponential_tau, positive=True)
     if args.chart and args.method == "rfp" and n_modes != "auto":
         raise ParameterError("--chart", "RFP with a fixed --modes has no stabilization chart")
-    out = _writable(args.out, "--out")
-    plot = _writable(args.plot, "--plot") if args.plot else None
-    chart = _writable(args.chart, "--chart") if args.chart else None
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, TOML)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        chart = outs.file("--chart", args.chart, PICTURES)
+        n = _fit(args, n_modes, band, threshold, index, max_order, tau, out, plot, chart)
+    print(f"wrote {args.out} ({n} [[modes]] tables)")
+    return 0
+
+
+def _fit(args, n_modes, band, threshold, index, max_order, tau, out, plot, chart) -> int:
+    from creepgroan.identify.frf import relative_frf, to_velocity
+    from creepgroan.identify.modal_reduction import fit_frf, modes_toml, reduce_modes
+    from creepgroan.io.frf_files import read_frf
 
     ds = read_frf(args.file, index=index, response=args.response)
     what = f"{args.file}" + (f" [{index}]" if index is not None else "")
@@ -240,7 +223,7 @@ def run(args) -> int:
         )
     header.append("velocity FRF: sum alpha_i s / (s^2 + d_i s + k_i) [s/kg] (Eq. 5.9)")
     text = modes_toml(passive, header)
-    _atomic_text(out, text)
+    Path(out).write_text(text)
     if plot is not None:
         from creepgroan.plot.frf import save_frf_fit_plot
 
@@ -250,8 +233,7 @@ def run(args) -> int:
 
         save_stabilization_chart(chart, fit)
     _report(fit, passive, eps, err_full, err_kept)
-    print(f"wrote {args.out} ({len(passive)} [[modes]] tables)")
-    return 0
+    return len(passive)
 
 
 def _report(fit, kept, eps, err_full, err_kept) -> None:

@@ -69,18 +69,25 @@ def _check_map(groan_map, model, path: str) -> None:
 
 
 def run(args) -> int:
-    from creepgroan.cli._common import number
-    from creepgroan.countermeasures.manoeuvre_file import load_manoeuvre
-    from creepgroan.countermeasures.vehicle import default_map_grid, run_manoeuvre
-    from creepgroan.io.netcdf import check_writable, read_netcdf, write_netcdf
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer
 
     workers = None
     if args.workers is not None:
-        workers = int(number("--workers", args.workers, positive=True))
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_writable(args.plot, "--plot")
+        workers = integer("--workers", args.workers, minimum=1)
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        ds = _run(args, workers, out, plot)
+    for line in summary_lines(ds):
+        print(line)
+    return 0
+
+
+def _run(args, workers: int | None, out: str | None, plot: str | None):
+    from creepgroan.countermeasures.manoeuvre_file import load_manoeuvre
+    from creepgroan.countermeasures.vehicle import default_map_grid, run_manoeuvre
+    from creepgroan.io.netcdf import read_netcdf, write_netcdf
+
     spec = load_manoeuvre(args.file)
     man = spec.manoeuvre
     if args.map:
@@ -100,15 +107,13 @@ def run(args) -> int:
         bar.close()
     ds.attrs["manoeuvre_file"] = spec.text
     ds.attrs["manoeuvre_title"] = spec.title
-    if args.out:
-        write_netcdf(ds, args.out)
-    if args.plot:
+    if out is not None:
+        write_netcdf(ds, out)
+    if plot is not None:
         from creepgroan.plot.manoeuvres import save_manoeuvre_plot
 
-        save_manoeuvre_plot(ds, args.plot)
-    for line in summary_lines(ds):
-        print(line)
-    return 0
+        save_manoeuvre_plot(ds, plot)
+    return ds
 
 
 def summary_lines(ds) -> list[str]:

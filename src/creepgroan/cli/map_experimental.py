@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 
 from creepgroan.cli._common import number
@@ -74,8 +73,24 @@ def _poly_text(name: str, coef) -> str:
 
 
 def run(args) -> int:
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs
 
-    from creepgroan.cli.detect import check_plot_path, render
+    degree_f = number("--degree", args.degree, nonnegative=True)
+    if degree_f != int(degree_f) or degree_f > 10:
+        from creepgroan.errors import ParameterError
+
+        raise ParameterError("--degree", f"expected an integer 0..10, got {args.degree!r}")
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        lines = _run(args, out, plot)
+    for line in lines:
+        print(line)
+    return 0
+
+
+def _run(args, out, plot) -> list[str]:
+    from creepgroan.cli._common import save_figure
     from creepgroan.errors import ParameterError
     from creepgroan.identify.experimental_map import (
         BOUNDARIES,
@@ -84,19 +99,12 @@ def run(args) -> int:
         ramp_boundary,
         read_boundary_points,
     )
-    from creepgroan.io.netcdf import check_writable, read_netcdf, write_netcdf
+    from creepgroan.io.netcdf import read_netcdf, write_netcdf
 
-    degree_f = number("--degree", args.degree, nonnegative=True)
-    if degree_f != int(degree_f) or degree_f > 10:
-        raise ParameterError("--degree", f"expected an integer 0..10, got {args.degree!r}")
-    degree = int(degree_f)
+    degree = int(number("--degree", args.degree, nonnegative=True))
     confidence = number("--confidence", args.confidence, positive=True)
     if not confidence < 1:
         raise ParameterError("--confidence", f"must lie in (0, 1), got {args.confidence!r}")
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        check_plot_path(args.plot)
     tables = [p for p in args.points if _is_table(p)]
     over = None
     if args.over:
@@ -167,20 +175,10 @@ def run(args) -> int:
             f"{int(cmp['cells'])} cells"
         )
         exp.attrs.update({f"compare.{k}": float(v) for k, v in cmp.items()})
-    tmp_png = None
-    try:
-        if args.plot:
-            from creepgroan.plot.measurements import plot_experimental_map
+    if plot is not None:
+        from creepgroan.plot.measurements import plot_experimental_map
 
-            tmp_png = render(plot_experimental_map(exp, over), Path(args.plot))
-        if args.out:
-            write_netcdf(exp, args.out)
-        if tmp_png is not None:
-            os.replace(tmp_png, args.plot)
-            tmp_png = None
-    finally:
-        if tmp_png is not None and os.path.exists(tmp_png):
-            os.unlink(tmp_png)
-    for line in lines:
-        print(line)
-    return 0
+        save_figure(plot_experimental_map(exp, over), plot)
+    if out is not None:
+        write_netcdf(exp, out)
+    return lines

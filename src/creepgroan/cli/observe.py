@@ -89,20 +89,12 @@ def parse_poles(text: str) -> list[complex]:
 
 
 def run(args) -> int:
-    import numpy as np
 
-    from creepgroan.cli._common import number
-    from creepgroan.cli.identify import _check_target, read_record
-    from creepgroan.identify.bristle import prepare_record
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, number
     from creepgroan.identify.observer import (
         DISCRETIZATIONS,
         OUTPUTS,
-        compare_friction,
-        default_poles,
-        observe,
     )
-    from creepgroan.io.netcdf import check_writable, write_netcdf
-    from creepgroan.io.presets import resolve_model
 
     if args.outputs not in OUTPUTS:
         raise ParameterError("--outputs", f"unknown {args.outputs!r}; allowed: angle+rate, angle")
@@ -114,10 +106,25 @@ def run(args) -> int:
     tol = number("--stick-tolerance", args.stick_tolerance, positive=True)
     if not tol < 1:
         raise ParameterError("--stick-tolerance", f"must lie in (0, 1), got {args.stick_tolerance}")
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        _check_target(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        lines = _observe(args, tol, out, plot)
+    for line in lines:
+        print(line)
+    return 0
+
+
+def _observe(args, tol: float, out_path: str | None, plot_path: str | None) -> list[str]:
+    import numpy as np
+
+    from creepgroan.cli._common import number, save_figure
+    from creepgroan.cli.identify import read_record
+    from creepgroan.identify.bristle import prepare_record
+    from creepgroan.identify.observer import compare_friction, default_poles, observe
+    from creepgroan.io.netcdf import write_netcdf
+    from creepgroan.io.presets import resolve_model
+
     model = resolve_model(args.model, args.set)
     poles = None
     if args.poles:
@@ -145,19 +152,18 @@ def run(args) -> int:
             key += "'"
         names[key] = m
     table = compare_friction(observed, names, record)
-    if args.out:
+    if out_path is not None:
         out = observed.copy()
         for name in ("slip_mean", "stick_max", "stick_min", "rms_difference"):
             out[f"comparison_{name}"] = table[name]
         out["comparison_relative_rms_difference"] = table["relative_rms_difference"]
         out["comparison_friction_force"] = table["friction_force"]
         out = out.assign_coords(source=("source", np.asarray(table["source"].values, dtype=str)))
-        write_netcdf(out, args.out)
-    if args.plot:
+        write_netcdf(out, out_path)
+    if plot_path is not None:
         from creepgroan.plot.identify import plot_observed_friction
 
-        fig = plot_observed_friction(observed, table)
-        fig.savefig(args.plot, dpi=150)
+        save_figure(plot_observed_friction(observed, table), plot_path)
     poles_txt = ", ".join(
         f"{re:.4g}" if im == 0 else f"{re:.4g}{im:+.4g}j"
         for re, im in zip(observed.attrs["poles_real"], observed.attrs["poles_imag"], strict=True)
@@ -166,15 +172,15 @@ def run(args) -> int:
     conv = np.asarray(observed["converged"].values, dtype=bool)
     settle_ms = 1e3 * observed.attrs["settling_time"]
     fraction = stick[conv].mean() if conv.any() else float("nan")
-    print(
+    lines = [
         f"observer poles [rad/s]: {poles_txt}  settling: {settle_ms:.3g} ms"
-        f"  stick fraction: {fraction:.3f}"
-    )
-    print(f"{'source':<24}{'slip mean [N]':>15}{'stick max [N]':>15}{'RMS diff [N]':>14}{'[%]':>8}")
+        f"  stick fraction: {fraction:.3f}",
+        f"{'source':<24}{'slip mean [N]':>15}{'stick max [N]':>15}{'RMS diff [N]':>14}{'[%]':>8}",
+    ]
     for i, src in enumerate(table["source"].values):
-        print(
+        lines.append(
             f"{src!s:<24}{table['slip_mean'].values[i]:>15.2f}{table['stick_max'].values[i]:>15.2f}"
             f"{table['rms_difference'].values[i]:>14.2f}"
             f"{100 * table['relative_rms_difference'].values[i]:>8.2f}"
         )
-    return 0
+    return lines

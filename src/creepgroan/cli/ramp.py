@@ -69,6 +69,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--out", metavar="FILE.nc", help="write time histories and detection (NetCDF)")
     p.add_argument("--plot", metavar="FILE.png", help="write the ramp picture with its STFT")
+    p.add_argument(
+        "--force", action="store_true", help="run beyond the size limit (docs/errors.md)"
+    )
     p.set_defaults(run=run)
     return p
 
@@ -87,20 +90,19 @@ def _range(option: str, text: str) -> tuple[float, float]:
 
 
 def _check_plot_path(path: str) -> Path:
-    from creepgroan.errors import ParameterError
-    from creepgroan.io.netcdf import check_writable
+    """Fail early if ``path`` is not a writable picture file name (.png, .pdf, .svg)."""
+    from creepgroan.cli.detect import check_plot_path
 
-    out = check_writable(path, "--plot")
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise ParameterError("--plot", f"expected a .png (or .pdf, .svg) file name, got {path!r}")
-    return out
+    return check_plot_path(path)
 
 
 def run(args) -> int:
     from creepgroan.analysis.ramps import ramp_experiment
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
     from creepgroan.errors import ParameterError
-    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
+    from creepgroan.simulation import check_samples
 
     if args.pressure is not None:
         quantity, option, text = "pressure", "--pressure", args.pressure
@@ -128,49 +130,40 @@ def run(args) -> int:
     fixed = None
     if args.at is not None:
         fixed = number("--at", args.at, positive=quantity != "speed", nonnegative=True)
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plot:
-        _check_plot_path(args.plot)
-    model = resolve_model(args.model, args.set)
-    if quantity == "pressure" and model.pressure_area is None:
-        raise ParameterError(
-            "--pressure", "the model has no [brake] pressure_area; ramp --normal-force instead"
-        )
     duration = 2 * ramp_time + hold
-    bar = _Progress() if duration >= 5 else None
-    try:
-        result = ramp_experiment(
-            model,
-            quantity,
-            low,
-            high,
-            ramp_time,
-            hold=hold,
-            fixed=fixed,
-            disturbance=disturbance,
-            seed=seed,
-            threshold=threshold,
-            sample_rate=sample_rate,
-            rtol=rtol,
-            progress=bar,
-        )
-    finally:
-        if bar is not None:
-            bar.close()
-    fig = result.plot() if args.plot else None
-    tmp_png = None
-    try:
-        if fig is not None:
-            tmp_png = _render(fig, Path(args.plot))
-        if args.out:
-            write_netcdf(result.to_dataset(), args.out)
-        if tmp_png is not None:
-            os.replace(tmp_png, args.plot)
-            tmp_png = None
-    finally:
-        if tmp_png is not None and os.path.exists(tmp_png):
-            os.unlink(tmp_png)
+    check_samples(duration, sample_rate, force=args.force, where="--sample-rate")
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        if quantity == "pressure" and model.pressure_area is None:
+            raise ParameterError(
+                "--pressure", "the model has no [brake] pressure_area; ramp --normal-force instead"
+            )
+        bar = _Progress() if duration >= 5 else None
+        try:
+            result = ramp_experiment(
+                model,
+                quantity,
+                low,
+                high,
+                ramp_time,
+                hold=hold,
+                fixed=fixed,
+                disturbance=disturbance,
+                seed=seed,
+                threshold=threshold,
+                sample_rate=sample_rate,
+                rtol=rtol,
+                progress=bar,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        if plot is not None:
+            save_figure(result.plot(), plot)
+        if out is not None:
+            write_netcdf(result.to_dataset(), out)
     for line in result.lines():
         print(line)
     return 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from creepgroan.cli._common import level, number
 
@@ -47,15 +46,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--out", metavar="FILE.nc", help="write the time histories as NetCDF")
     p.add_argument("--plots", metavar="DIR", help="write PNG pictures into DIR")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="run beyond the size limit (docs/errors.md) or below the safe sample rate",
+    )
     p.set_defaults(run=run)
     return p
 
 
 def run(args) -> int:
+    from creepgroan.cli._common import NETCDF, Outputs
     from creepgroan.errors import ParameterError
-    from creepgroan.io.netcdf import check_writable, write_netcdf
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
-    from creepgroan.simulation import INITIAL_STATES, simulate
+    from creepgroan.simulation import INITIAL_STATES, check_samples, simulate
 
     duration = number("--duration", args.duration, positive=True)
     sample_rate = number("--sample-rate", args.sample_rate, positive=True)
@@ -68,42 +73,38 @@ def run(args) -> int:
 
     if args.solver not in SOLVERS:
         raise ParameterError("--solver", f"unknown {args.solver!r}; allowed: {', '.join(SOLVERS)}")
-    if duration * sample_rate > 2e8:
-        raise ParameterError("--duration", "more than 2e8 samples; lower --sample-rate")
-    if args.out:
-        check_writable(args.out, "--out")
-    if args.plots:
-        plots = Path(args.plots)
-        if plots.exists() and not plots.is_dir():
-            raise ParameterError("--plots", f"{args.plots!r} exists and is not a directory")
-    model = resolve_model(args.model, args.set)
-    speed = level("--speed", args.speed, duration)
-    pressure = level("--pressure", args.pressure, duration)
-    normal_force = level("--normal-force", args.normal_force, duration)
-    progress = _progress_bar(duration) if duration >= 5 else None
-    try:
-        ds = simulate(
-            model,
-            duration,
-            speed=speed,
-            pressure=pressure,
-            normal_force=normal_force,
-            initial=args.initial,
-            sample_rate=sample_rate,
-            rtol=rtol,
-            progress=progress,
-            solver=SOLVERS[args.solver](),
-        )
-    finally:
-        if progress is not None:
-            progress.close()
-    if args.out:
-        write_netcdf(ds, args.out)
-    if args.plots:
-        from creepgroan.plot.simulation import save_simulation_plots
+    check_samples(duration, sample_rate, force=args.force, where="--sample-rate")
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plots = outs.directory("--plots", args.plots)
+        model = resolve_model(args.model, args.set)
+        speed = level("--speed", args.speed, duration)
+        pressure = level("--pressure", args.pressure, duration)
+        normal_force = level("--normal-force", args.normal_force, duration)
+        progress = _progress_bar(duration) if duration >= 5 else None
+        try:
+            ds = simulate(
+                model,
+                duration,
+                speed=speed,
+                pressure=pressure,
+                normal_force=normal_force,
+                initial=args.initial,
+                sample_rate=sample_rate,
+                rtol=rtol,
+                progress=progress,
+                solver=SOLVERS[args.solver](),
+                force=args.force,
+            )
+        finally:
+            if progress is not None:
+                progress.close()
+        if out is not None:
+            write_netcdf(ds, out)
+        if plots is not None:
+            from creepgroan.plot.simulation import save_simulation_plots
 
-        Path(args.plots).mkdir(parents=True, exist_ok=True)
-        save_simulation_plots(ds, args.plots)
+            save_simulation_plots(ds, plots)
     from creepgroan.signals.stickslip import summarize
 
     print(summarize(ds).line())

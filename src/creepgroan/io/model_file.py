@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 import re
 import tomllib
 import warnings
@@ -582,6 +583,14 @@ def load_model(
         Unreadable file, TOML syntax error (with its line), or any invalid
         value, each prefixed with the file name.
     """
+    if not isinstance(source, (str, os.PathLike)):
+        from creepgroan._validate import type_name
+
+        raise ParameterError(
+            "source", f"expected the path of a TOML model file, got {type_name(source)}"
+        )
+    if isinstance(overrides, (str, bytes)) or not all(isinstance(o, str) for o in overrides):
+        raise ParameterError("overrides", "expected a list of 'section.key=value' texts")
     path = Path(source)
     label = str(source)
     try:

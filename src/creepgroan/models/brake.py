@@ -46,10 +46,12 @@ class Operating:
             raise ParameterError(
                 "operating", "give exactly one of pressure [bar] and normal_force [N]"
             )
-        for name in ("pressure", "normal_force"):
+        for name, unit in (("speed", "rad/s"), ("pressure", "bar"), ("normal_force", "N")):
             sched = getattr(self, name)
             if sched is not None and min(sched.values) < 0:
-                raise ParameterError(f"operating.{name}", "must be >= 0")
+                raise ParameterError(
+                    f"operating.{name}", f"must be >= 0 {unit}, got {min(sched.values):g}"
+                )
 
 
 @dataclass(frozen=True)
@@ -114,6 +116,9 @@ class BrakeModel:
         """The same brake at another operating point (pressure in bar, force in N)."""
         if pressure is not None and normal_force is not None:
             raise ParameterError("operating", "give pressure or normal_force, not both")
+        speed = _level("speed", speed, "rad/s")
+        pressure = _level("pressure", pressure, "bar")
+        normal_force = _level("normal_force", normal_force, "N")
         op = self.operating
         new_speed = op.speed if speed is None else Schedule.coerce(speed)
         if pressure is not None:
@@ -123,3 +128,12 @@ class BrakeModel:
         else:
             op = Operating(new_speed, op.pressure, op.normal_force)
         return self.replace(operating=op)
+
+
+def _level(name: str, value, unit: str):
+    """An operating value of the API: None, a Schedule, or a finite number >= 0."""
+    from creepgroan._validate import real_nonnegative
+
+    if value is None or isinstance(value, Schedule):
+        return value
+    return real_nonnegative(name, value, f" {unit}")

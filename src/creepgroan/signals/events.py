@@ -296,6 +296,21 @@ def _stick_runs(flag: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for v, a, b in zip(values, starts, stops, strict=True) if v]
 
 
+def _anchor_distance(flag: np.ndarray, span: float, fs: float) -> np.ndarray:
+    """Time [s] from each sample to the nearest sample of ``flag`` (``span`` if none)."""
+    idx = np.flatnonzero(flag)
+    n = flag.size
+    if idx.size == 0:
+        return np.full(n, span)
+    k = np.arange(n)
+    pos = np.clip(np.searchsorted(idx, k), 1, idx.size - 1) if idx.size > 1 else None
+    if pos is None:
+        d = np.abs(k - idx[0])
+    else:
+        d = np.minimum(np.abs(k - idx[pos - 1]), np.abs(idx[pos] - k))
+    return np.maximum(d, 1) / fs
+
+
 def _anchored_pad_speed(
     u: np.ndarray, pad_rate: np.ndarray, radius: float, flag: np.ndarray, margin: int
 ) -> np.ndarray:
@@ -399,22 +414,40 @@ def segment_stick_slip(
     if sliding:
         acc = np.asarray(ds["pad_acceleration"].values, dtype=float)
         pad_rate = lowpass(scipy.integrate.cumulative_trapezoid(acc, t, initial=0.0), fs, cutoff)
-        # white acceleration noise integrated over the record: sigma_a sqrt(T / f_s) at most
-        sigma_v = estimate_white_noise(acc, fs) * math.sqrt((t[-1] - t[0]) / fs) / radius
-        sigma = math.sqrt(sigma_rate**2 + sigma_w**2 + sigma_v**2)
+        # White acceleration noise integrated over a time T gives sigma_a sqrt(T / f_s).
+        # The pad velocity is re-anchored in every stick phase, so T is the time to the
+        # nearest anchor, not the record: MAX_PERIOD (a stick-slip period at most) for
+        # the first pass, then each sample's distance to the anchoring stick phases.
+        sigma_a = estimate_white_noise(acc, fs)
+        span = t[-1] - t[0]
+        sigma_v = sigma_a * math.sqrt(min(span, MAX_PERIOD) / fs) / radius
+        sigma1 = math.sqrt(sigma_rate**2 + sigma_w**2 + sigma_v**2)
         floor = STICK_TOLERANCE
         # first pass: the stick phases that anchor the pad velocity
         detrended = pad_rate - np.polyval(np.polyfit(t - t[0], pad_rate, 1), t - t[0])
-        thr1 = np.maximum(k * sigma, ANCHOR_TOLERANCE * np.abs(w))
-        flag1 = _merge_short_runs(np.abs(u - detrended / radius) < thr1, merge)
+        thr1 = np.maximum(k * sigma1, ANCHOR_TOLERANCE * np.abs(w))
+        # ... and only where the disk criterion sticks too: when the acceleration's noise
+        # estimate is large (a coarse record), the first threshold alone holds everything.
+        thr_disk = np.maximum(k * math.hypot(sigma_rate, sigma_w), DISK_TOLERANCE * np.abs(w))
+        flag1 = _merge_short_runs(
+            (np.abs(u - detrended / radius) < thr1) & (np.abs(u) < thr_disk), merge
+        )
         margin = max(round(2e-4 * fs), 1)
         criterion = u - _anchored_pad_speed(u, pad_rate, radius, flag1, margin)
+        sigma_v = sigma_a * np.sqrt(_anchor_distance(flag1, span, fs) / fs) / radius
+        sigma = np.sqrt(sigma_rate**2 + sigma_w**2 + sigma_v**2)
     else:
         criterion = u
         sigma = math.hypot(sigma_rate, sigma_w)
         floor = DISK_TOLERANCE
     if threshold is None:
         thr = np.maximum(k * sigma, floor * np.abs(w))
+        if sliding:
+            # Far from every anchor the pad velocity is too uncertain to help: there the
+            # disk criterion, with its own threshold, is the sharper test.
+            coarse = thr >= thr_disk
+            criterion = np.where(coarse, u, criterion)
+            thr = np.where(coarse, thr_disk, thr)
     else:
         thr = np.full(n, float(threshold))
     flag = _merge_short_runs(np.abs(criterion) < thr, merge)
@@ -449,7 +482,7 @@ def segment_stick_slip(
         torsion_rate=rate_lp,
         rate_source=rate_source,
         speed=w,
-        noise=float(sigma),
+        noise=float(np.median(sigma)),
         threshold=thr,
         phases=phases,
         arrested=arrested,
