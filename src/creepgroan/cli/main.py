@@ -9,12 +9,13 @@ with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import os
 import sys
 import warnings
 
-from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
+from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning, Terminated
 
 #: Subcommand name -> module (under creepgroan.cli) that defines it.
 COMMANDS: dict[str, str] = {
@@ -57,9 +58,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None):
-    prefix = "warning" if issubclass(category, SuspiciousParameterWarning) else category.__name__
-    print(f"{prefix}: {message}", file=sys.stderr)
+def _show_warning(message, category, filename, lineno, file=None, line=None, *, stray=None):
+    ours = issubclass(category, SuspiciousParameterWarning)
+    if ours or stray is None:
+        print(f"{'warning' if ours else category.__name__}: {message}", file=sys.stderr)
+    else:
+        # Third-party warnings (numpy, scipy, h5py ...) wait: folded into an error line,
+        # or shown after a successful run.
+        text = " ".join(str(message).split())
+        if f"{category.__name__}: {text}" not in stray:
+            stray.append(f"{category.__name__}: {text}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,18 +75,27 @@ def main(argv: list[str] | None = None) -> int:
         # The CLI shows the model warnings (e.g. mu_s < mu_d) as a line on stderr,
         # whatever the interpreter's warning filters say.
         warnings.simplefilter("always", SuspiciousParameterWarning)
-        warnings.showwarning = _show_warning
-        return _main(argv)
+        stray: list[str] = []
+        warnings.showwarning = functools.partial(_show_warning, stray=stray)
+        return _main(argv, stray)
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(argv: list[str] | None, stray: list[str] | None = None) -> int:
+    stray = [] if stray is None else stray
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        return int(args.run(args) or 0)
+        code = int(args.run(args) or 0)
+        for text in stray:
+            print(f"warning: {text}", file=sys.stderr)
+        return code
     except CreepgroanError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        extra = f" (while: {'; '.join(stray)})" if stray else ""
+        print(f"error: {exc}{extra}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("error: terminated (SIGTERM)", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

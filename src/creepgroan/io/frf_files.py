@@ -182,6 +182,34 @@ def write_uff58(
     return _atomic_write(path, write)
 
 
+def check_uff_complete(path, sets: list[dict]) -> None:
+    """Refuse a universal file that ends inside a dataset or lost values of one.
+
+    pyuff reads what it can: a dataset cut off before its closing ``-1`` line
+    disappears, one with missing value lines comes back shorter than its header's
+    number of points. Both are truncated files, not data.
+    """
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ParameterError(str(path), f"cannot read ({exc.strerror})") from None
+    body = raw.rstrip()
+    if body and not body.endswith(b"-1"):
+        raise ParameterError(
+            str(path),
+            "ends inside a dataset (no closing -1 line at its end): the file is truncated",
+        )
+    for i, d in enumerate(sets):
+        n = d.get("num_pts")
+        have = np.size(d.get("data", ()))
+        if n is not None and int(n) != have:
+            raise ParameterError(
+                f"{path}: dataset {d.get('type', '?')} [{i}]",
+                f"holds {have} of the {int(n)} values its header announces: the file is "
+                "truncated or damaged",
+            )
+
+
 def _uff_sets(path: Path) -> list[dict]:
     import pyuff
 
@@ -202,7 +230,9 @@ def _uff_sets(path: Path) -> list[dict]:
         raise
     except Exception as exc:  # pyuff raises bare Exceptions
         raise ParameterError(str(path), f"not a readable universal file ({exc})") from None
-    return sets if isinstance(sets, list) else [sets]
+    sets = sets if isinstance(sets, list) else [sets]
+    check_uff_complete(path, sets)
+    return sets
 
 
 def _label(value) -> str:

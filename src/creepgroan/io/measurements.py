@@ -407,6 +407,9 @@ def _uff_sets(path: str) -> list[dict]:
         raise ParameterError(path, f"not a readable universal file ({exc})") from None
     if isinstance(sets, dict):
         sets = [sets]
+    from creepgroan.io.frf_files import check_uff_complete
+
+    check_uff_complete(path, [s for s in sets if s.get("type") == 58])
     out = [s for s in sets if s.get("type") == 58]
     if not out:
         raise ParameterError(path, "no dataset 58 (function at nodal DOF) in the universal file")
