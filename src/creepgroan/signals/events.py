@@ -426,12 +426,13 @@ def segment_stick_slip(
         # first pass: the stick phases that anchor the pad velocity
         detrended = pad_rate - np.polyval(np.polyfit(t - t[0], pad_rate, 1), t - t[0])
         thr1 = np.maximum(k * sigma1, ANCHOR_TOLERANCE * np.abs(w))
-        # ... and only where the disk criterion sticks too: when the acceleration's noise
-        # estimate is large (a coarse record), the first threshold alone holds everything.
+        # ... and, where that threshold is coarser than the disk criterion's (a large noise
+        # estimate of the acceleration, e.g. a coarse record), only where the disk sticks.
         thr_disk = np.maximum(k * math.hypot(sigma_rate, sigma_w), DISK_TOLERANCE * np.abs(w))
-        flag1 = _merge_short_runs(
-            (np.abs(u - detrended / radius) < thr1) & (np.abs(u) < thr_disk), merge
-        )
+        anchor = np.abs(u - detrended / radius) < thr1
+        coarse1 = thr1 >= thr_disk
+        anchor[coarse1] &= np.abs(u[coarse1]) < thr_disk[coarse1]
+        flag1 = _merge_short_runs(anchor, merge)
         margin = max(round(2e-4 * fs), 1)
         criterion = u - _anchored_pad_speed(u, pad_rate, radius, flag1, margin)
         sigma_v = sigma_a * np.sqrt(_anchor_distance(flag1, span, fs) / fs) / radius
