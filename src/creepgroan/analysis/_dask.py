@@ -8,6 +8,7 @@ to 127.0.0.1), and closed again when the map ends, however it ends.
 from __future__ import annotations
 
 import contextlib
+import logging
 from collections.abc import Callable
 
 from creepgroan.errors import ParameterError, WorkLost
@@ -78,12 +79,36 @@ def run_on_cluster(
     tasks and closes the client (and a local cluster) before it propagates.
     """
     try:
-        from distributed import as_completed
-        from distributed.client import FutureCancelledError
-        from distributed.comm.core import CommClosedError
-        from distributed.scheduler import KilledWorker
+        import distributed  # noqa: F401
     except ImportError:  # pragma: no cover - dependency declared
         raise ParameterError("--scheduler", "needs the 'distributed' package") from None
+    with _quiet_distributed():
+        _run(address, func, args, todo, on_result, workers, timeout, notify)
+
+
+@contextlib.contextmanager
+def _quiet_distributed():
+    """Dask logs a lost connection as tracebacks; the map says it in one line instead."""
+    names = ["distributed"] + [
+        name for name in logging.root.manager.loggerDict if name.startswith("distributed.")
+    ]
+    loggers = [logging.getLogger(name) for name in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+def _run(address, func, args, todo, on_result, workers, timeout, notify) -> None:
+    from distributed import as_completed
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+    from distributed.scheduler import KilledWorker
+
     client, cluster = _connect(address, workers)
     futures = []
     try:

@@ -1,0 +1,208 @@
+"""Process hygiene of ``creepgroan map``: SIGTERM, a killed worker, a lost scheduler.
+
+Each case runs a small map (3 tiles) as a separate process, breaks it once the first tile
+is checkpointed, and checks: one ``error:`` line and no traceback, the documented exit
+code, no process of the map left alive (psutil), the finished tiles kept, and that
+``--resume`` then gives a map bitwise identical to one computed without interruption.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+import creepgroan
+from creepgroan.analysis.limit_cycle import CycleSettings
+from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
+from creepgroan.cli.main import main
+from creepgroan.io.netcdf import read_netcdf
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+
+MODEL = "idealized-brake"
+SPEED, LOAD = (0.1, 0.6, 12), (1.0, 12.0, 6)
+GRID = ["--speed", "0.1:0.6:12", "--pressure", "1:12:6", "--exhaustive"]
+#: Generous: the machine may be shared and slow; a healthy run ends far sooner.
+PATIENCE = 300.0
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The same map computed in one go, in this process (no checkpoints)."""
+    grid = MapGrid(tuple(np.linspace(*SPEED)), tuple(np.linspace(*LOAD)), "pressure")
+    options = MapOptions(exhaustive=True, cycle=CycleSettings(rtol=1e-6))
+    return creep_groan_map(creepgroan.load_preset(MODEL), grid, options, workers=1)
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env.setdefault("NUMBA_CACHE_DIR", str(Path(creepgroan.__file__).parents[2] / ".numba_cache"))
+    env["OPENBLAS_NUM_THREADS"] = "1"
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def _start_map(tmp_path: Path, *extra: str) -> subprocess.Popen:
+    with open(tmp_path / "stderr.txt", "w") as err:  # the child keeps its own descriptor
+        return subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "creepgroan.cli.main",
+                "map",
+                MODEL,
+                *GRID,
+                "--out",
+                "m.nc",
+                *extra,
+            ],
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            env=_env(),
+        )
+
+
+def _wait_for_first_tile(tmp_path: Path, proc: subprocess.Popen) -> None:
+    deadline = time.monotonic() + PATIENCE
+    tiles = tmp_path / "m.nc.tiles"
+    while time.monotonic() < deadline:
+        if tiles.is_dir() and any(tiles.glob("tile-*.npz")):
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"map ended early: {(tmp_path / 'stderr.txt').read_text()}")
+        time.sleep(0.02)
+    proc.kill()
+    pytest.fail("no tile within the patience")
+
+
+def _one_error_line(tmp_path: Path) -> str:
+    text = (tmp_path / "stderr.txt").read_text()
+    assert "Traceback" not in text, text
+    errors = [ln for ln in text.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1, text
+    return errors[0]
+
+
+def _all_gone(procs: list[psutil.Process]) -> None:
+    _, alive = psutil.wait_procs(procs, timeout=30)
+    assert not alive, f"left behind: {[p.pid for p in alive]}"
+
+
+def _resume_and_compare(tmp_path: Path, reference, monkeypatch) -> None:
+    kept = sorted(p.name for p in (tmp_path / "m.nc.tiles").glob("tile-*.npz"))
+    assert kept, "the finished tiles are kept"
+    assert not (tmp_path / "m.nc").exists()
+    monkeypatch.chdir(tmp_path)
+    assert main(["map", MODEL, *GRID, "--out", "m.nc", "--resume", "--workers", "1"]) == 0
+    resumed = read_netcdf(tmp_path / "m.nc")
+    for name, var in reference.data_vars.items():
+        a, b = np.asarray(var.values), np.asarray(resumed[name].values)
+        assert a.shape == b.shape, name
+        if a.dtype.kind == "f":
+            assert a.tobytes() == b.astype(a.dtype).tobytes(), name
+        else:
+            assert np.array_equal(a.astype(str), b.astype(str)), name
+    assert not (tmp_path / "m.nc.tiles").exists()
+
+
+def test_sigterm_ends_workers_keeps_tiles_and_resumes_bitwise(tmp_path, reference, monkeypatch):
+    proc = _start_map(tmp_path, "--workers", "2")
+    _wait_for_first_tile(tmp_path, proc)
+    family = psutil.Process(proc.pid).children(recursive=True)
+    assert family, "the map runs worker processes"
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(PATIENCE) == 143
+    line = _one_error_line(tmp_path)
+    assert "SIGTERM" in line and "--resume" in line
+    _all_gone(family)
+    _resume_and_compare(tmp_path, reference, monkeypatch)
+
+
+def test_killed_worker_ends_the_map_in_one_line_and_resumes_bitwise(
+    tmp_path, reference, monkeypatch
+):
+    proc = _start_map(tmp_path, "--workers", "2")
+    _wait_for_first_tile(tmp_path, proc)
+    family = psutil.Process(proc.pid).children(recursive=True)
+    workers = psutil.Process(proc.pid).children()
+    assert workers
+    workers[0].send_signal(signal.SIGKILL)
+    assert proc.wait(PATIENCE) == 2
+    line = _one_error_line(tmp_path)
+    assert "worker process was lost" in line and "--resume" in line
+    _all_gone(family)
+    _resume_and_compare(tmp_path, reference, monkeypatch)
+
+
+def _dask(tmp_path: Path, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", *args],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=_env(),
+    )
+
+
+def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
+    tmp_path, reference, monkeypatch
+):
+    pytest.importorskip("distributed")
+    info = tmp_path / "scheduler.json"
+    scheduler = _dask(
+        tmp_path,
+        "distributed.cli.dask_scheduler",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        "0",
+        "--no-dashboard",
+        "--scheduler-file",
+        str(info),
+    )
+    worker = None
+    try:
+        deadline = time.monotonic() + PATIENCE
+        while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        worker = _dask(
+            tmp_path,
+            "distributed.cli.dask_worker",
+            "--scheduler-file",
+            str(info),
+            "--nworkers",
+            "1",
+            "--nthreads",
+            "1",
+            "--no-dashboard",
+        )
+        proc = _start_map(tmp_path, "--scheduler", address)
+        _wait_for_first_tile(tmp_path, proc)
+        family = [psutil.Process(proc.pid), *psutil.Process(proc.pid).children(recursive=True)]
+        scheduler.send_signal(signal.SIGKILL)
+        scheduler.wait(30)
+        assert proc.wait(PATIENCE) == 2
+        line = _one_error_line(tmp_path)
+        assert "lost the scheduler" in line and "--resume" in line
+        _all_gone(family)
+    finally:
+        for p in (scheduler, worker):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                try:
+                    p.wait(30)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+    _resume_and_compare(tmp_path, reference, monkeypatch)
