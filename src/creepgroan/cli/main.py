@@ -59,9 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, *, stray=None):
-    ours = issubclass(category, SuspiciousParameterWarning)
-    if ours or stray is None:
-        print(f"{'warning' if ours else category.__name__}: {message}", file=sys.stderr)
+    if category.__module__.startswith("creepgroan") or stray is None:
+        prefix = (
+            "warning" if issubclass(category, SuspiciousParameterWarning) else category.__name__
+        )
+        print(f"{prefix}: {message}", file=sys.stderr)
     else:
         # Third-party warnings (numpy, scipy, h5py ...) wait: folded into an error line,
         # or shown after a successful run.
@@ -87,7 +89,7 @@ def _main(argv: list[str] | None, stray: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         code = int(args.run(args) or 0)
         for text in stray:
-            print(f"warning: {text}", file=sys.stderr)
+            print(text, file=sys.stderr)
         return code
     except CreepgroanError as exc:
         extra = f" (while: {'; '.join(stray)})" if stray else ""
