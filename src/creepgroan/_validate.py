@@ -92,8 +92,8 @@ def real_positive(where: str, value, unit: str = "") -> float:
     return x
 
 
-def real_nonnegative(where: str, value, unit: str = "") -> float:
-    x = real(where, value)
+def real_nonnegative(where: str, value, unit: str = "", what: str = "a number") -> float:
+    x = real(where, value, what)
     if x < 0.0:
         raise ParameterError(where, f"must be >= 0{unit}, got {x!r}")
     return x

@@ -534,7 +534,7 @@ class Checkpoints:
         if not p.is_file():
             return None
         try:
-            with np.load(p, allow_pickle=False) as z:
+            with open(p, "rb") as fh, np.load(fh, allow_pickle=False) as z:
                 out = {k: z[k] for k in z.files}
             good = "checksum" in out and str(out.pop("checksum")) == _checksum(out)
             if good:

@@ -131,9 +131,7 @@ class Outputs:
         self._check_place(option, target)
         if target.is_dir():
             raise ParameterError(option, f"{str(path)!r} is a directory; give a file name")
-        for e in self._entries:
-            if e.target.resolve() == target.resolve():
-                raise ParameterError(option, f"{str(path)!r} is also given to {e.option}")
+        self._check_unique(option, target)
         temp = target.parent / _temp_name(target, target.suffix)
         try:
             os.close(os.open(temp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
@@ -153,6 +151,7 @@ class Outputs:
         target = Path(path)
         if target.exists() and not target.is_dir():
             raise ParameterError(option, f"{str(path)!r} exists and is not a directory")
+        self._check_unique(option, target)
         base = target if target.is_dir() else self._existing_ancestor(option, target)
         temp = base / _temp_name(target)
         try:
@@ -170,6 +169,11 @@ class Outputs:
         """Keep ``path`` even if the command fails (e.g. checkpoints worth resuming)."""
         p = Path(path)
         self._created = [c for c in self._created if c != p]
+
+    def _check_unique(self, option: str, target: Path) -> None:
+        for e in self._entries:
+            if e.target.resolve() == target.resolve():
+                raise ParameterError(option, f"{str(target)!r} is also given to {e.option}")
 
     @staticmethod
     def _check_place(option: str, target: Path) -> None:

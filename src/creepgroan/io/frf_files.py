@@ -215,6 +215,7 @@ def _uff_sets(path: Path) -> list[dict]:
 
     if not path.is_file():
         raise ParameterError(str(path), "no such file")
+    check_uff_complete(path, [])
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

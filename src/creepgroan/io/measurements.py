@@ -286,14 +286,17 @@ def _read_csv(path: str) -> RawFile:
     cells = next(csv.reader([header_line.rstrip("\r\n")], delimiter=delimiter))
     columns = _parse_header(path, cells)
     try:
-        data = np.loadtxt(
-            path,
-            delimiter=delimiter,
-            skiprows=skipped + 1,
-            ndmin=2,
-            comments="#",
-            encoding="utf-8-sig",
-        )
+        with warnings.catch_warnings():
+            # an empty body is reported below, as an error
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data", UserWarning)
+            data = np.loadtxt(
+                path,
+                delimiter=delimiter,
+                skiprows=skipped + 1,
+                ndmin=2,
+                comments="#",
+                encoding="utf-8-sig",
+            )
     except ValueError as exc:
         raise ParameterError(path, f"bad data row: {exc}") from None
     if data.shape[0] == 0:
@@ -395,6 +398,9 @@ def _read_tdms(path: str) -> RawFile:
 def _uff_sets(path: str) -> list[dict]:
     import pyuff
 
+    from creepgroan.io.frf_files import check_uff_complete
+
+    check_uff_complete(path, [])
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ResourceWarning)
@@ -407,8 +413,6 @@ def _uff_sets(path: str) -> list[dict]:
         raise ParameterError(path, f"not a readable universal file ({exc})") from None
     if isinstance(sets, dict):
         sets = [sets]
-    from creepgroan.io.frf_files import check_uff_complete
-
     check_uff_complete(path, [s for s in sets if s.get("type") == 58])
     out = [s for s in sets if s.get("type") == 58]
     if not out:

@@ -136,4 +136,4 @@ def _level(name: str, value, unit: str):
 
     if value is None or isinstance(value, Schedule):
         return value
-    return real_nonnegative(name, value, f" {unit}")
+    return real_nonnegative(name, value, f" {unit}", f"a number [{unit}] or a Schedule")
