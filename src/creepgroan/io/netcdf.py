@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
+import sys
 import uuid
 from pathlib import Path
 
@@ -78,15 +81,53 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def _quiet_half_open_files():
+    """Drop the ``__del__`` noise of a file that h5netcdf failed to open.
+
+    An ``h5netcdf.File`` whose constructor failed raises AttributeError in its
+    ``__del__``/``close``; Python would print that as "Exception ignored in ..." after
+    the error line.
+    """
+    previous = sys.unraisablehook
+
+    def hook(unraisable) -> None:
+        where = (
+            str(getattr(unraisable.object, "__module__", "")) + type(unraisable.object).__module__
+        )
+        if "h5netcdf" not in where:
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+
+
 def read_netcdf(path: str | Path) -> xr.Dataset:
     """Read a result written by :func:`write_netcdf` (flags back to bool)."""
     path = Path(path)
     if not path.is_file():
         raise ParameterError(str(path), "no such file")
+    import h5py
+
     try:
-        ds = xr.load_dataset(path, engine=ENGINE)
-    except (OSError, ValueError) as exc:
-        raise ParameterError(str(path), f"not a readable NetCDF file ({exc})") from None
+        hdf5 = h5py.is_hdf5(path)
+    except OSError:
+        hdf5 = False
+    if not hdf5:
+        raise ParameterError(str(path), "not a NetCDF-4 file (no HDF5 signature)")
+    reason = None
+    with _quiet_half_open_files():
+        try:
+            ds = xr.load_dataset(path, engine=ENGINE)
+        except Exception as exc:  # h5py and h5netcdf raise many kinds on a damaged file
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+        if reason is not None:
+            gc.collect()  # outside the except block, whose traceback held the half-open file
+    if reason is not None:
+        raise ParameterError(str(path), f"not a readable NetCDF file ({reason})")
     for name, var in list(ds.variables.items()):
         if var.attrs.get("creepgroan_dtype") == "bool":
             attrs = {
