@@ -206,3 +206,64 @@ def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
                 except subprocess.TimeoutExpired:
                     p.kill()
     _resume_and_compare(tmp_path, reference, monkeypatch)
+
+
+def test_no_worker_on_the_scheduler_gives_up_after_the_cluster_timeout(
+    tmp_path, monkeypatch, capsys
+):
+    pytest.importorskip("distributed")
+    info = tmp_path / "scheduler.json"
+    scheduler = _dask(
+        tmp_path,
+        "distributed.cli.dask_scheduler",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        "0",
+        "--no-dashboard",
+        "--scheduler-file",
+        str(info),
+    )
+    try:
+        deadline = time.monotonic() + PATIENCE
+        while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        monkeypatch.chdir(tmp_path)
+        started = time.monotonic()
+        rc = main(["map", MODEL, *GRID, "--out", "m.nc", "--scheduler", address,
+                   "--cluster-timeout", "1"])  # fmt: skip
+        waited = time.monotonic() - started
+    finally:
+        scheduler.terminate()
+        scheduler.wait(30)
+    err = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert any(ln.startswith("map: waiting for workers") for ln in err), err
+    errors = [ln for ln in err if ln.startswith("error:")]
+    assert len(errors) == 1 and "--cluster-timeout" in errors[0]
+    assert waited < 60
+    assert not [p.name for p in tmp_path.iterdir() if p.name != "scheduler.json"]
+
+
+def test_a_local_cluster_binds_to_the_loopback_interface(monkeypatch):
+    """``--scheduler local``: scheduler and dashboard on 127.0.0.1 only."""
+    distributed = pytest.importorskip("distributed")
+    from creepgroan.analysis import _dask
+
+    seen = {}
+
+    class Refused(Exception):
+        pass
+
+    def fake_cluster(**kwargs):
+        seen.update(kwargs)
+        raise Refused
+
+    monkeypatch.setattr(distributed, "LocalCluster", fake_cluster)
+    with pytest.raises(Refused):
+        _dask._connect("local", 2)
+    assert seen["host"] == "127.0.0.1"
+    assert seen["dashboard_address"].startswith("127.0.0.1:")
+    assert seen["n_workers"] == 2
