@@ -1,57 +1,28 @@
 """creepgroan: predict, diagnose and suppress creep groan of disk brakes.
 
-The public API; everything else lives in the subpackages (``friction``,
-``models``, ``solvers``, ``analysis``, ``signals``, ``io``, ``plot``).
+The public API of every layer is re-exported here: friction laws, structures
+and the brake model, solvers, simulation, signal processing, analysis
+(stability, cycles, maps, ramps), identification, countermeasures and files.
+The names are loaded lazily (scientific Python's SPEC 1): ``import creepgroan``
+imports none of the numerical stack; ``creepgroan.simulate`` imports what
+simulating needs when it is first used. ``__init__.pyi`` lists the names for
+editors and type checkers.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from creepgroan._lazy import attach
 
-from creepgroan.analysis.limit_cycle import classify, find_stick_slip_cycle
-from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
-from creepgroan.analysis.stability import Stability, calibrate_pressure_area, stability
-from creepgroan.errors import (
-    CreepgroanError,
-    ParameterError,
-    SolverError,
-    SuspiciousParameterWarning,
-)
-from creepgroan.io.model_file import dump_model, load_model, loads_model
-from creepgroan.io.netcdf import read_netcdf, write_netcdf
-from creepgroan.io.presets import list_presets, load_preset, resolve_model
-from creepgroan.models import BrakeModel, Operating, Schedule
-from creepgroan.simulation import INITIAL_STATES, initial_state, simulate
+_getattr, __dir__, __all__ = attach(__name__, __file__, eager=("__version__",))
 
-try:
-    __version__ = version("creepgroan")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
 
-__all__ = [
-    "INITIAL_STATES",
-    "BrakeModel",
-    "CreepgroanError",
-    "MapGrid",
-    "MapOptions",
-    "Operating",
-    "ParameterError",
-    "Schedule",
-    "SolverError",
-    "Stability",
-    "SuspiciousParameterWarning",
-    "__version__",
-    "calibrate_pressure_area",
-    "classify",
-    "creep_groan_map",
-    "dump_model",
-    "find_stick_slip_cycle",
-    "initial_state",
-    "list_presets",
-    "load_model",
-    "load_preset",
-    "loads_model",
-    "read_netcdf",
-    "resolve_model",
-    "simulate",
-    "stability",
-    "write_netcdf",
-]
+def __getattr__(name: str):
+    if name == "__version__":
+        # importlib.metadata alone takes about 0.1 s to import: only when asked.
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("creepgroan")
+        except PackageNotFoundError:  # pragma: no cover - running from a source tree
+            value = "0+unknown"
+        globals()["__version__"] = value
+        return value
+    return _getattr(name)

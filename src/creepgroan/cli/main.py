@@ -4,12 +4,19 @@ Each subcommand module defines ``add_parser(subparsers)`` returning its parser
 with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
 :class:`~creepgroan.errors.CreepgroanError` becomes one line
 ``error: <where>: <what>`` on stderr and exit code 2.
+
+A command is registered by one line in :data:`COMMANDS`. Only the module of the
+command that runs is imported: ``creepgroan --help`` lists every command with
+the first line of its module's docstring, read from the source file without
+importing it, so that start-up does not pay for the numerical stack.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import os
 import sys
 import warnings
@@ -32,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "ramp": "creepgroan.cli.ramp",
     "simulate": "creepgroan.cli.simulate",
     "stability": "creepgroan.cli.stability",
+    "warmup": "creepgroan.cli.warmup",
 }
 
 
@@ -42,18 +50,82 @@ class _Parser(argparse.ArgumentParser):
         raise CreepgroanError(self.prog, message)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from creepgroan import __version__
+class _Version(argparse.Action):
+    """``--version``, reading the installed version only when asked (it costs 0.1 s)."""
 
+    def __call__(self, parser, namespace, values, option_string=None):
+        import creepgroan
+
+        print(f"creepgroan {creepgroan.__version__}")
+        parser.exit()
+
+
+def summary(name: str) -> str:
+    """One line about command ``name``: its module docstring's first line, not imported.
+
+    The leading ``\\`\\`creepgroan NAME\\`\\`:`` of the docstring is dropped.
+    """
+    module = COMMANDS[name]
+    doc = None
+    loaded = sys.modules.get(module)
+    if loaded is not None:
+        doc = loaded.__doc__
+    else:
+        spec = importlib.util.find_spec(module)
+        if spec is not None and spec.origin and spec.origin.endswith(".py"):
+            with open(spec.origin, encoding="utf-8") as fh:
+                doc = _leading_docstring(fh)
+    line = (doc or "").strip().split("\n", 1)[0].strip()
+    if line.startswith("``") and "``:" in line:
+        line = line.split("``:", 1)[1].strip()
+    return line.rstrip(".")
+
+
+def _leading_docstring(lines) -> str | None:
+    """The docstring at the top of a module's source, parsing only as far as it reaches."""
+    text = ""
+    for raw in lines:
+        text += raw
+        stripped = text.lstrip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        try:
+            tree = ast.parse(text)
+        except SyntaxError:
+            continue  # the docstring goes on
+        return ast.get_docstring(tree)
+    return None
+
+
+def _selected(argv: list[str]) -> str | None:
+    """The command named on the command line (the first word), if it is a known one."""
+    for word in argv:
+        if word.startswith("-"):
+            continue
+        return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The ``creepgroan`` parser.
+
+    With ``argv`` naming a command, only that command's module is imported and
+    its full parser built; the other commands stay one-line entries. Without
+    ``argv`` (``None``), every command's parser is built.
+    """
     parser = _Parser(
         prog="creepgroan",
         description="Predict, diagnose and suppress creep groan of disk brakes.",
     )
-    parser.add_argument("--version", action="version", version=f"creepgroan {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for module in COMMANDS.values():
-        importlib.import_module(module).add_parser(sub)
+    chosen = None if argv is None else _selected(argv)
+    for name, module in COMMANDS.items():
+        if argv is None or name == chosen:
+            importlib.import_module(module).add_parser(sub)
+        elif chosen is None:
+            sub.add_parser(name, help=summary(name), add_help=False)
     return parser
 
 
@@ -72,8 +144,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
     try:
-        parser = build_parser()
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
         return int(args.run(args) or 0)
     except CreepgroanError as exc:

@@ -13,10 +13,12 @@ import tomllib
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from creepgroan.errors import ParameterError
-from creepgroan.io.model_file import load_model, loads_model
-from creepgroan.models import BrakeModel
+
+if TYPE_CHECKING:
+    from creepgroan.models import BrakeModel
 
 __all__ = ["list_presets", "load_preset", "preset_summary", "preset_text", "resolve_model"]
 
@@ -116,6 +118,10 @@ def load_preset(name: str, overrides: Sequence[str] = ()) -> BrakeModel:
     ParameterError
         Unknown preset, or an override that makes the model invalid.
     """
+    # Building a model needs numpy and the model layers; listing and printing presets
+    # (`creepgroan presets`, a start-up budget of 0.4 s) does not: imported here.
+    from creepgroan.io.model_file import loads_model
+
     return loads_model(preset_text(name), name, overrides, source=f"preset {name}")
 
 
@@ -142,6 +148,8 @@ def resolve_model(name_or_path: str | Path, overrides: Sequence[str] = ()) -> Br
     ParameterError
         Unknown preset (with a did-you-mean and the list), unreadable or invalid file.
     """
+    from creepgroan.io.model_file import load_model
+
     if isinstance(name_or_path, Path):
         return load_model(name_or_path, overrides=overrides)
     text = str(name_or_path)
