@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The make targets keep their kernel cache in the checkout (a deterministic place for the
+# tests and CI); the installed command uses the user's cache directory unless this is set.
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 export MPLBACKEND ?= Agg
 # The matrices here are tiny and the work is spread over processes: BLAS threads only contend.
@@ -18,20 +20,30 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
+	@# First run on a machine: compile every kernel now, on all cores (cached afterwards);
+	@# it prints the seconds it took.
+	$(BIN)/creepgroan warmup
 	$(BIN)/creepgroan simulate idealized-brake --speed 0.2 --pressure 9 --duration 2 \
 	    --out out/idealized-brake.nc --plots out/idealized-brake
 	@echo "results under ./out/"
 
+# Test processes in parallel (pytest-xdist): "auto" is one per core.
+PYTEST_WORKERS ?= auto
+
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
-	$(BIN)/python -m pytest -q
+	@# Compile the kernels once, one process per group, before the test processes need them.
+	$(BIN)/creepgroan warmup
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS)
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks examples
 	$(BIN)/ruff check --fix src tests benchmarks examples
 
 bench: $(STAMP)
+	$(BIN)/creepgroan warmup
+	$(BIN)/python benchmarks/bench_startup.py
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_map.py
 

@@ -1,19 +1,25 @@
-"""Benchmark: a 100 x 100 map of creep groan (fast mode) against brute force.
+"""Benchmark: a 100 x 100 map of creep groan against brute force, two ways.
 
-Prints, from one run on this machine:
+Prints, from one run on this machine (warm kernel cache):
 
-* the wall time of the idealized-brake map, 100 speeds x 100 pressures, fast
-  mode, all cores, warm compile cache — for the 2-DOF preset and for the same
-  rig as 1-DOF (``model.type = one-dof``);
+* **end to end**: the wall time of the idealized-brake map, 100 speeds x 100
+  pressures, as a user runs it (default fast mode, all cores), for the 2-DOF
+  preset and for the same rig as 1-DOF (``model.type = one-dof``), with the
+  number of cells where a cycle search ran (the fast mode searches only near
+  the boundaries);
 * the brute-force baseline: ``scipy.integrate.solve_ivp(method="Radau")`` on a
   plain-Python right-hand side (Eq. 3.24 / 3.43, with its analytic Jacobian),
-  simulating 0.5 s from the stick state at each of a random sample of the same
+  simulating 0.5 s from the stick state at each of a random sample of the
   grid points and deciding stick-slip from the last 0.1 s, as the thesis does
-  (3.2.1); timed per point;
-* the per-point ratio (brute-force time per point over map time per cell) and
-  whether the brute-force verdicts agree with the map on the sample.
+  (3.2.1); timed per point, serially;
+* the end-to-end ratio: brute-force time per point over map wall time per cell;
+* **like for like**: the map serially (one process), in exhaustive mode (a
+  cycle search at every cell), on a coarser grid over the same ranges
+  (``--like-n``), and its ratio against the same brute-force time per point:
+  one core and one full decision per cell on both sides;
+* whether the brute-force verdicts agree with the map on the sample.
 
-Usage: ``python benchmarks/bench_map.py [--n 100] [--sample 4]``
+Usage: ``python benchmarks/bench_map.py [--n 100] [--sample 4] [--like-n 20]``
 """
 
 from __future__ import annotations
@@ -127,9 +133,14 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--sample", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--like-n", type=int, default=20)
     args = ap.parse_args()
     workers = os.cpu_count() or 1
-    print(f"cores: {workers}; grid {args.n} x {args.n}; fast mode; warm compile cache")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"cores: {workers}; load average at start {load:.1f}; grid {args.n} x {args.n}; "
+        "warm kernel cache"
+    )
     base = cg.load_preset("idealized-brake")
     grid = MapGrid.linspace((0.05, 1.0, args.n), (0.0, 12.0, args.n), "pressure")
     # Warm the compile cache and the worker start path once.
@@ -143,8 +154,21 @@ def main() -> None:
         maps[label] = (model, ds, wall)
         counts = {k: int((ds.region.values == k).sum()) for k in (0, 1, 2, 3, 4)}
         print(
-            f"{label}: map wall time {wall:.2f} s ({wall / ds.region.size * 1e3:.3f} ms/cell; "
-            f"cycle searches {int(ds.cycle_computed.sum())}); regions {counts}"
+            f"{label}: end-to-end map (fast mode, {workers} processes) wall time {wall:.2f} s "
+            f"({wall / ds.region.size * 1e3:.3f} ms/cell; cycle searches at "
+            f"{int(ds.cycle_computed.sum())} of {ds.region.size} cells); regions {counts}"
+        )
+    like = {}
+    like_grid = MapGrid.linspace((0.05, 1.0, args.like_n), (0.0, 12.0, args.like_n), "pressure")
+    for label, (model, _, _) in maps.items():
+        t = time.perf_counter()
+        ds = creep_groan_map(model, like_grid, MapOptions(exhaustive=True), workers=1)
+        wall = time.perf_counter() - t
+        like[label] = wall / ds.region.size
+        print(
+            f"{label}: like-for-like map ({args.like_n} x {args.like_n}, exhaustive, 1 process) "
+            f"wall time {wall:.2f} s ({like[label] * 1e3:.3f} ms/cell; cycle searches at "
+            f"{int(ds.cycle_computed.sum())} of {ds.region.size} cells)"
         )
     rng = np.random.default_rng(args.seed)
     for label, (model, ds, wall) in maps.items():
@@ -164,7 +188,8 @@ def main() -> None:
         per_cell = wall / ds.region.size
         print(
             f"{label}: solve_ivp Radau brute force {per_point:.2f} s/point over {args.sample} "
-            f"random points; ratio per point {per_point / per_cell:,.0f}x; "
+            f"random points (1 process); ratio end to end {per_point / per_cell:,.0f}x, "
+            f"like for like {per_point / like[label]:,.0f}x; "
             f"brute-force verdict equals the map at {agree}/{args.sample}"
         )
 

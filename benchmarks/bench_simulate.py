@@ -4,19 +4,22 @@ Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_simulate.p
 
 Prints, from one run:
 
-1. the kernel's compile time, in a fresh interpreter with an empty temporary
-   ``NUMBA_CACHE_DIR``, then in a second fresh interpreter sharing that cache
-   (its import + first call must be fast: the compiled code is cached across
-   processes);
-2. the time of a 2 s idealized-brake simulation (Tables 4.1 + 4.3, pad mass
-   0.3 kg, bristle law, 9 bar <-> N = 2520 N, Omega0 = 0.2 rad/s, initial
-   stick) with the compiled integrator (best of 3, compile excluded), and with
+1. **cold** (first run on a machine, wall clock, each in fresh processes with a
+   new, empty ``NUMBA_CACHE_DIR``): ``creepgroan warmup`` (every kernel group,
+   one process each, all cores) and the compile seconds of each group; then,
+   with another empty cache and no warm-up, the first ``creepgroan simulate
+   idealized-brake --duration 2``, the first 60 x 60 ``creepgroan map`` after
+   it, and the same simulation again (now warm). ``--no-cold`` skips this part;
+2. **warm**: the time of a 2 s idealized-brake simulation (Tables 4.1 + 4.3,
+   pad mass 0.3 kg, bristle law, 9 bar <-> N = 2520 N, Omega0 = 0.2 rad/s,
+   initial stick) with the compiled integrators (compile excluded), and with
    ``scipy.integrate.solve_ivp(method="Radau")`` on a plain-Python right-hand
    side written here from Eq. 3.43, with its analytic Jacobian also in plain
    Python, at the same rtol (1e-6) and atol vector
    (``rtol * CompiledSystem.typical_scales()``), both sampled on the same
-   20 kHz grid;
-3. the speed ratio (target >= 100x);
+   20 kHz grid; both sides are the best of the same number of runs
+   (``--runs``), interleaved;
+3. the speed ratios (targets: >= 80x for the default Radau IIA, >= 200x for Rodas4);
 4. the largest difference of the two torsion-angle trajectories on that grid,
    relative to its peak-to-peak.
 
@@ -30,6 +33,7 @@ read against the accuracy each kernel delivers at rtol 1e-6.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -57,57 +61,37 @@ RTOL = 1e-6
 FS = 20_000.0  # Hz
 SCIPY_BUDGET_S = 90.0  # run solve_ivp on the full span only if its estimate fits
 
-COMPILE_PROBE = r"""
-import json, time
-t0 = time.perf_counter()
-import numpy as np
-from creepgroan.friction import Bristle
-from creepgroan.models import Pad, Schedule, Shaft, TwoDof
-from creepgroan.solvers.smooth import CompiledSystem, integrate
-t1 = time.perf_counter()
-cs = CompiledSystem.from_parts(
-    TwoDof(Shaft(0.2025, 1.036e4, 2.0, 0.15), Pad(0.3, 9.87e6, 3e3)).mechanics(),
-    Bristle(0.334, 0.325, 0.025, 1.0, 3.97e8, 3.84e5),
-    Schedule.constant(0.2),
-    Schedule.constant(2520.0),
-)
-y0 = np.array([0.0121, 8.5e-5, 0.2, 0.0, 2.1e-6])
-integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
-t2 = time.perf_counter()
-integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6)
-t3 = time.perf_counter()
-out = {"import": t1 - t0, "first_call": t2 - t1, "second_call": t3 - t2}
-from creepgroan.solvers.smooth import Rodas4, Rodas5P
-for solver in (Rodas4(), Rodas5P()):
-    ta = time.perf_counter()
-    integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6, solver=solver)
-    tb = time.perf_counter()
-    integrate(cs, y0, 0.0, 1e-3, np.linspace(0.0, 1e-3, 5), rtol=1e-6, solver=solver)
-    tc = time.perf_counter()
-    out[solver.name] = {"first_call": tb - ta, "second_call": tc - tb}
-print(json.dumps(out))
-"""
-
 ROSENBROCK = (Rodas4(), Rodas5P())
+CLI = [sys.executable, "-m", "creepgroan.cli.main"]
 
 
-def compile_times() -> tuple[dict, dict]:
-    """Import + first call in two fresh interpreters sharing one new, empty cache."""
-    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        out = []
-        for _ in range(2):
-            res = subprocess.run(
-                [sys.executable, "-c", COMPILE_PROBE],
-                env=env,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            out.append(json.loads(res.stdout.strip().splitlines()[-1]))
-        n_files = sum(len(files) for _, _, files in os.walk(cache))
-    out[1]["cache_files"] = n_files
-    return out[0], out[1]
+def _timed(cmd: list[str], cache: str) -> tuple[float, str]:
+    """Wall time of one fresh process with ``NUMBA_CACHE_DIR=cache``, and its stderr."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    return time.perf_counter() - t0, res.stderr
+
+
+def cold_times() -> dict:
+    """First-run wall times, each from an empty kernel cache (see the module docstring)."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as tmp:
+        cache = os.path.join(tmp, "warmup")
+        out["warmup"], _ = _timed([*CLI, "warmup"], cache)
+        with open(os.path.join(cache, "creepgroan-compile-seconds.json")) as fh:
+            out["groups"] = json.load(fh)
+        cache = os.path.join(tmp, "first-use")
+        nc = os.path.join(tmp, "x.nc")
+        sim = [*CLI, "simulate", "idealized-brake", "--speed", "0.2", "--pressure", "9"]
+        sim += ["--duration", "2"]
+        out["simulate"], err = _timed(sim, cache)
+        out["notice"] = "compiling solver kernels" in err
+        cmd = [*CLI, "map", "idealized-brake", "--speed", "0.05:1:60", "--pressure", "0:12:60"]
+        out["map"], _ = _timed(cmd, cache)
+        out["simulate_warm"], err = _timed([*sim, "--out", nc], cache)
+        out["notice_warm"] = "compiling solver kernels" in err
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -166,37 +150,40 @@ def jac_343(t, y):
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=3, help="best of this many runs, each side")
+    ap.add_argument("--no-cold", action="store_true", help="skip the first-run measurements")
+    args = ap.parse_args()
     print("creepgroan benchmark: compiled Radau IIA vs scipy solve_ivp(Radau)")
     print("(and, in the same run, the compiled Rosenbrock kernels Rodas4 and Rodas5P)")
-    print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs\n")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, "
+        f"load average at start {load:.1f}\n"
+    )
 
-    # (1) compile time, across processes
-    cold, warm = compile_times()
-    print("(1) kernel compile time (fresh interpreters, one new NUMBA_CACHE_DIR)")
-    print(
-        f"    1st process, empty cache: import {cold['import']:.2f} s, "
-        f"first call (compile) {cold['first_call']:.2f} s, second call "
-        f"{cold['second_call'] * 1e3:.2f} ms"
-    )
-    print(
-        f"    2nd process, same cache:  import {warm['import']:.2f} s, "
-        f"first call (cache load) {warm['first_call']:.2f} s, second call "
-        f"{warm['second_call'] * 1e3:.2f} ms  ({warm['cache_files']} cache files)"
-    )
-    cached_ok = warm["first_call"] < 0.2 * cold["first_call"]
-    print(f"    cached across processes: {'yes' if cached_ok else 'NO'}")
-    for solver in ROSENBROCK:
-        c1, c2 = cold[solver.name], warm[solver.name]
+    # (1) first run on a machine
+    if not args.no_cold:
+        cold = cold_times()
+        groups = ", ".join(f"{g} {t:.0f} s" for g, t in cold["groups"].items())
+        print("(1) cold: fresh processes, empty NUMBA_CACHE_DIR, wall clock")
         print(
-            f"    {solver.label + ':':8s} 1st process first call (compile) "
-            f"{c1['first_call']:.2f} s, 2nd process first call (cache load) "
-            f"{c2['first_call']:.2f} s, second call "
-            f"{c2['second_call'] * 1e3:.2f} ms"
+            f"    creepgroan warmup (every kernel, {os.cpu_count()} processes): "
+            f"{cold['warmup']:.1f} s (target <= 25 s: "
+            f"{'met' if cold['warmup'] <= 25 else 'NOT met'}); per group: {groups}"
         )
-    print(
-        "    (the Rodas kernels share one compiled core, so the second one compiles in "
-        "seconds;\n     the first Rodas compile also reuses the right-hand side Radau compiled)\n"
-    )
+        print(
+            f"    without warmup: first `simulate idealized-brake --duration 2` "
+            f"{cold['simulate']:.1f} s (target <= 15 s: "
+            f"{'met' if cold['simulate'] <= 15 else 'NOT met'}; compile notice "
+            f"{'shown' if cold['notice'] else 'MISSING'}), first 60 x 60 `map` after it "
+            f"{cold['map']:.1f} s (target <= 20 s: {'met' if cold['map'] <= 20 else 'NOT met'})"
+        )
+        print(
+            f"    then warm: the same simulate with --out {cold['simulate_warm']:.2f} s "
+            f"(target <= 1.2 s: {'met' if cold['simulate_warm'] <= 1.2 else 'NOT met'}; "
+            f"compile notice {'SHOWN' if cold['notice_warm'] else 'not shown'})\n"
+        )
 
     # (2) the 2 s simulation
     model = BrakeModel(
@@ -222,7 +209,8 @@ def main() -> None:
     seg = None
     rosen_best = {solver.name: math.inf for solver in ROSENBROCK}
     rosen_seg = {}
-    for _ in range(3):  # interleaved, so that a busy machine slows all kernels alike
+    runs = args.runs
+    for _ in range(runs):  # interleaved, so that a busy machine slows all kernels alike
         t0 = time.perf_counter()
         seg = integrate(cs, y0, 0.0, DURATION, grid, rtol=RTOL, atol=atol)
         best = min(best, time.perf_counter() - t0)
@@ -235,7 +223,7 @@ def main() -> None:
     assert seg is not None and seg.status == 0, seg
     assert all(s.status == 0 for s in rosen_seg.values()), rosen_seg
     best_sim = math.inf
-    for _ in range(3):
+    for _ in range(runs):
         t0 = time.perf_counter()
         simulate(model, DURATION, rtol=RTOL)
         best_sim = min(best_sim, time.perf_counter() - t0)
@@ -244,40 +232,30 @@ def main() -> None:
         f"Omega0 = {OMEGA0} rad/s, rtol = {RTOL:g}, atol = rtol * typical_scales()"
     )
     print(
-        f"    compiled integrate():   {best * 1e3:8.1f} ms (best of 3; {seg.stats['steps']} steps, "
+        f"    compiled integrate():   {best * 1e3:8.1f} ms (best of {runs}; "
+        f"{seg.stats['steps']} steps, "
         f"{seg.stats['rejected']} rejected, nfev {seg.stats['nfev']}, njev {seg.stats['njev']})"
     )
-    print(f"    simulate() incl. dataset: {best_sim * 1e3:6.1f} ms (best of 3)")
+    print(f"    simulate() incl. dataset: {best_sim * 1e3:6.1f} ms (best of {runs})")
     for solver in ROSENBROCK:
         st = rosen_seg[solver.name].stats
         print(
             f"    compiled {solver.label + ':':9s}     {rosen_best[solver.name] * 1e3:8.1f} ms "
-            f"(best of 3; {st['steps']} steps, {st['rejected']} rejected, nfev {st['nfev']}, "
+            f"(best of {runs}; {st['steps']} steps, {st['rejected']} rejected, nfev {st['nfev']}, "
             f"njev {st['njev']}, nlu {st['nlu']}; integrate(..., solver={solver.label}()))"
         )
 
-    # scipy: probe a short span, then the full span if it fits the budget
+    # scipy: probe a short span, then the full span if it fits the budget; timed as the
+    # compiled kernels are: the best of the same number of runs.
     probe = 0.25
     t0 = time.perf_counter()
     solve_ivp(rhs_343, (0.0, probe), y0, method="Radau", rtol=RTOL, atol=atol, jac=jac_343)
     est = (time.perf_counter() - t0) * DURATION / probe
-    if est <= SCIPY_BUDGET_S:
+    span = DURATION if est * runs <= SCIPY_BUDGET_S else probe
+    compared = grid[grid <= span]
+    t_scipy = math.inf
+    for _ in range(runs):
         t0 = time.perf_counter()
-        sol = solve_ivp(
-            rhs_343,
-            (0.0, DURATION),
-            y0,
-            method="Radau",
-            rtol=RTOL,
-            atol=atol,
-            jac=jac_343,
-            t_eval=grid,
-        )
-        t_scipy = time.perf_counter() - t0
-        span_note = f"full {DURATION:g} s span, 1 run"
-        compared = grid
-    else:
-        span = probe
         sol = solve_ivp(
             rhs_343,
             (0.0, span),
@@ -286,11 +264,13 @@ def main() -> None:
             rtol=RTOL,
             atol=atol,
             jac=jac_343,
-            t_eval=grid[grid <= span],
+            t_eval=compared,
         )
-        t_scipy = est
-        span_note = f"timed on {span:g} s and scaled x{DURATION / span:g}"
-        compared = grid[grid <= span]
+        t_scipy = min(t_scipy, (time.perf_counter() - t0) * DURATION / span)
+    if span == DURATION:
+        span_note = f"full {DURATION:g} s span, best of {runs}"
+    else:
+        span_note = f"best of {runs} on {span:g} s, scaled x{DURATION / span:g}"
     assert sol.status == 0, sol.message
     print(
         f"    scipy solve_ivp(Radau): {t_scipy * 1e3:8.1f} ms ({span_note}; "
@@ -300,15 +280,19 @@ def main() -> None:
     # (3) ratio
     ratio = t_scipy / best
     print(
-        f"(3) speed ratio scipy / compiled: {ratio:.0f}x (target >= 100x: "
-        f"{'met' if ratio >= 100 else 'NOT met'})"
+        f"(3) speed ratio scipy / compiled Radau IIA (default): {ratio:.0f}x (target >= 80x: "
+        f"{'met' if ratio >= 80 else 'NOT met'})"
     )
+    targets = {"rodas4": 200}
     for solver in ROSENBROCK:
         r = t_scipy / rosen_best[solver.name]
+        goal = targets.get(solver.name)
+        verdict = (
+            "" if goal is None else f" (target >= {goal}x: {'met' if r >= goal else 'NOT met'})"
+        )
         print(
-            f"    speed ratio scipy / {solver.label}: {r:.0f}x (target >= 100x: "
-            f"{'met' if r >= 100 else 'NOT met'}); {best / rosen_best[solver.name]:.2f}x "
-            "the compiled Radau IIA"
+            f"    speed ratio scipy / {solver.label}: {r:.0f}x{verdict}; "
+            f"{best / rosen_best[solver.name]:.2f}x the compiled Radau IIA"
         )
 
     # (4) trajectories

@@ -1,5 +1,11 @@
 """Compiled numerical kernels (Numba, cached on disk) and their Python faces.
 
+Where the cache lives: ``NUMBA_CACHE_DIR`` if the user set it, otherwise
+``numba/`` under the user's cache directory (``platformdirs``; on Linux
+``~/.cache/creepgroan/numba``), never beside the sources, which may be
+read-only (site-packages) or a source tree. Numba reads the variable when it
+is imported, so it is set here, before this package imports Numba.
+
 Numba keys each cached function on its own source file only: a cached caller
 in ``cycles.py`` would keep calling an old ``radau.py`` after an upgrade. So
 before any kernel module is imported, :func:`_refresh_kernel_cache` compares a
@@ -11,10 +17,31 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
-_KERNEL_MODULES = ("_system", "radau", "rodas", "cycles")
+_KERNEL_MODULES = ("_system", "_stepping", "radau", "rodas", "cycles")
 _STAMP = "creepgroan-kernels.sha256"
+
+
+def default_cache_dir() -> str:
+    """The kernel cache used unless ``NUMBA_CACHE_DIR`` is set: the user's cache directory."""
+    import platformdirs
+
+    return os.path.join(platformdirs.user_cache_dir("creepgroan", appauthor=False), "numba")
+
+
+def _set_cache_dir() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    os.environ["NUMBA_CACHE_DIR"] = default_cache_dir()
+    config = sys.modules.get("numba.core.config")
+    if config is not None and not config.CACHE_DIR:
+        # Numba was imported first (by the user): its configuration is already read.
+        config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+
+
+_set_cache_dir()
 
 
 def _cache_dir(source: Path) -> Path:

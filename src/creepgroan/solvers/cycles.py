@@ -20,9 +20,10 @@ import numpy as np
 from numba import njit
 
 from creepgroan.solvers._system import rhs, sliding_velocity
+from creepgroan.solvers.kernels import ensure_compiled
 from creepgroan.solvers.radau import integrate_kernel
 
-#: Fields of the result vector of :func:`stick_slip_cycle`.
+#: Fields of the result vector of :func:`stick_slip_cycle_kernel`.
 CYCLE_FIELDS = (
     "has_cycle",  # 1 if a stick-slip cycle persists (converged or at max_cycles)
     "converged",  # 1 if the Poincare returns converged
@@ -40,8 +41,14 @@ CYCLE_FIELDS = (
 N_FIELDS = len(CYCLE_FIELDS)
 
 
+def stick_slip_cycle(*args) -> None:
+    """:func:`stick_slip_cycle_kernel`, compiled first (visibly) if the cache is cold."""
+    ensure_compiled(("cycles",))
+    stick_slip_cycle_kernel(*args)
+
+
 @njit(cache=True, error_model="numpy")
-def stick_slip_cycle(
+def stick_slip_cycle_kernel(
     sf,
     si,
     y0,

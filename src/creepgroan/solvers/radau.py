@@ -21,7 +21,23 @@ import math
 import numpy as np
 from numba import njit
 
-from creepgroan.solvers._system import jacobian, rhs_inline, sliding_velocity
+from creepgroan.solvers._stepping import (
+    DENSE_COLLOCATION,
+    crossed,
+    dense_eval,
+    event_start,
+    first_knot,
+    initial_step,
+    locate_event,
+    lu_factor,
+    lu_solve,
+    next_knot,
+    pack_stats,
+    rms2,
+    sample_dense,
+    sample_start,
+)
+from creepgroan.solvers._system import jacobian, rhs, rhs_inline, sliding_velocity
 
 S6 = 6.0**0.5
 C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
@@ -64,76 +80,6 @@ STATUS_MESSAGES = {
     3: "the step budget was exhausted",
     4: "the iteration matrix became singular",
 }
-
-
-@njit(cache=True, error_model="numpy")
-def lu_factor(a, piv):
-    """In-place LU factorisation with partial pivoting; returns False if singular."""
-    n = a.shape[0]
-    for k in range(n):
-        p = k
-        best = abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > best:
-                best = abs(a[i, k])
-                p = i
-        piv[k] = p
-        if best == 0.0:
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
-        inv = 1.0 / a[k, k]
-        for i in range(k + 1, n):
-            a[i, k] *= inv
-            lik = a[i, k]
-            if lik != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= lik * a[k, j]
-    return True
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def lu_solve(lu, piv, b):
-    """Solve ``A x = b`` in place of ``b`` from :func:`lu_factor`'s output."""
-    n = lu.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-    for i in range(n):
-        acc = b[i]
-        for j in range(i):
-            acc -= lu[i, j] * b[j]
-        b[i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= lu[i, j] * b[j]
-        b[i] = acc / lu[i, i]
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rms(x, scale):
-    acc = 0.0
-    for i in range(x.shape[0]):
-        q = x[i] / scale[i]
-        acc += q * q
-    return acc
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def dense_eval(tau, t_old, h, y_old, q, out):
-    """Collocation polynomial of the last step at time ``tau`` (may extrapolate)."""
-    x = (tau - t_old) / h
-    x2 = x * x
-    x3 = x2 * x
-    for i in range(y_old.shape[0]):
-        out[i] = y_old[i] + q[i, 0] * x + q[i, 1] * x2 + q[i, 2] * x3
 
 
 @njit(cache=True, error_model="numpy")
@@ -218,7 +164,7 @@ def _newton(
     return converged, k + 1, rate, nfev
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
     n = jac.shape[0]
     mr = MU_REAL / h
@@ -232,34 +178,6 @@ def _factor(jac, h, lu_r, piv_r, lu_c, piv_c):
     ok_r = lu_factor(lu_r, piv_r)
     ok_c = lu_factor(lu_c, piv_c)
     return ok_r and ok_c
-
-
-@njit(cache=True, error_model="numpy")
-def _initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
-    n = y0.shape[0]
-    scale = np.empty(n)
-    for i in range(n):
-        scale[i] = atol[i] + abs(y0[i]) * rtol
-    d0 = math.sqrt(_rms(y0, scale) / n)
-    d1 = math.sqrt(_rms(f0, scale) / n)
-    if d0 < 1e-5 or d1 < 1e-5:
-        h0 = 1e-6
-    else:
-        h0 = 0.01 * d0 / d1
-    h0 = min(h0, t_bound - t0)
-    y1 = np.empty(n)
-    for i in range(n):
-        y1[i] = y0[i] + h0 * f0[i]
-    f1 = np.empty(n)
-    rhs_inline(t0 + h0, y1, sf, si, f1)
-    for i in range(n):
-        f1[i] -= f0[i]
-    d2 = math.sqrt(_rms(f1, scale) / n) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** 0.25
-    return min(100.0 * h0, h1, t_bound - t0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -325,10 +243,11 @@ def integrate_kernel(
         Index of the first sample row not filled.
     """
     n = y0.shape[0]
-    ns = sample_t.shape[0]
     y = y0.copy()
     f = np.empty(n)
-    rhs_inline(t0, y, sf, si, f)
+    # Only the Newton iterations' stage evaluations are inlined: each inlined copy of
+    # the right-hand side costs compile time, and the other calls run once a step.
+    rhs(t0, y, sf, si, f)
     nfev = 1
     jac = np.empty((n, n))
     jacobian(t0, y, sf, si, jac)
@@ -351,7 +270,7 @@ def integrate_kernel(
     scale = np.empty(n)
     br = np.empty(n)
     bc = np.empty(n, dtype=np.complex128)
-    q = np.zeros((n, 3))
+    q = np.zeros((3, n))
     y_old = y.copy()
     have_dense = False
     t_old = t0
@@ -367,24 +286,15 @@ def integrate_kernel(
         newton_maxiter = FIXED_STEP_MAXITER
 
     t = t0
-    while k_sample < ns and sample_t[k_sample] <= t0:
-        for i in range(n):
-            samples_out[k_sample, i] = y[i]
-        k_sample += 1
-
-    ib = 0
-    while ib < breaks.shape[0] and breaks[ib] <= t0:
-        ib += 1
-    t_bound = t1
-    if ib < breaks.shape[0] and breaks[ib] < t1:
-        t_bound = breaks[ib]
+    k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
+    ib, t_bound = first_knot(breaks, t0, t1)
 
     if fixed_step > 0.0:
         h_abs = fixed_step
     elif first_step > 0.0:
         h_abs = first_step
     else:
-        h_abs = _initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
+        h_abs = initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
         nfev += 1
     h_abs_old = -1.0
     err_old = -1.0
@@ -393,10 +303,7 @@ def integrate_kernel(
     status = 0
     steps = 0
     event = 0.0
-    v_old = sliding_velocity(t, y, sf, si) - event_level
-    if abs(v_old) <= 1e-10 * abs(event_level):
-        # Starting on the event surface (e.g. restarting at the last event): not armed yet.
-        v_old = 0.0
+    v_old = event_start(t, y, sf, si, event_level)
     rate = -1.0
     n_iter = 0
     err_norm = 0.0
@@ -426,7 +333,7 @@ def integrate_kernel(
             t_last = np.nextafter(t_new, -np.inf) if t_new == t_bound else t_new
             if have_dense:
                 for i in range(3):
-                    dense_eval(t + h * C[i], t_old, h_dense, y_old, q, ytmp)
+                    dense_eval(DENSE_COLLOCATION, t + h * C[i], t_old, h_dense, y_old, y, q, ytmp)
                     for j in range(n):
                         z[i, j] = ytmp[j] - y[j]
             else:
@@ -474,17 +381,17 @@ def integrate_kernel(
             lu_solve(lu_r, piv_r, err)
             for j in range(n):
                 scale[j] = atol[j] + max(abs(y[j]), abs(y_new[j])) * rtol
-            err_norm = math.sqrt(_rms(err, scale) / n)
+            err_norm = math.sqrt(rms2(err, scale) / n)
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
             if rejected and err_norm > 1.0 and fixed_step <= 0.0:
                 for j in range(n):
                     br[j] = y[j] + err[j]
-                rhs_inline(t, br, sf, si, err)
+                rhs(t, br, sf, si, err)
                 nfev += 1
                 for j in range(n):
                     err[j] += ytmp[j]
                 lu_solve(lu_r, piv_r, err)
-                err_norm = math.sqrt(_rms(err, scale) / n)
+                err_norm = math.sqrt(rms2(err, scale) / n)
             if err_norm > 1.0 and fixed_step <= 0.0:
                 factor = _predict_factor(h_abs, h_abs_old, err_norm, err_old)
                 h_abs *= max(MIN_FACTOR, safety * factor)
@@ -516,7 +423,7 @@ def integrate_kernel(
                 factor = 1.0
             else:
                 lu_valid = False
-        rhs_inline(t_new, y_new, sf, si, f_new)
+        rhs(t_new, y_new, sf, si, f_new)
         nfev += 1
         if recompute_jac:
             jacobian(t_new, y_new, sf, si, jac)
@@ -531,9 +438,9 @@ def integrate_kernel(
         for j in range(n):
             err_out[j] = err[j]
             y_old[j] = y[j]
-            q[j, 0] = z[0, j] * P[0, 0] + z[1, j] * P[1, 0] + z[2, j] * P[2, 0]
-            q[j, 1] = z[0, j] * P[0, 1] + z[1, j] * P[1, 1] + z[2, j] * P[2, 1]
-            q[j, 2] = z[0, j] * P[0, 2] + z[1, j] * P[1, 2] + z[2, j] * P[2, 2]
+            q[0, j] = z[0, j] * P[0, 0] + z[1, j] * P[1, 0] + z[2, j] * P[2, 0]
+            q[1, j] = z[0, j] * P[0, 1] + z[1, j] * P[1, 1] + z[2, j] * P[2, 1]
+            q[2, j] = z[0, j] * P[0, 2] + z[1, j] * P[1, 2] + z[2, j] * P[2, 2]
             y[j] = y_new[j]
             f[j] = f_new[j]
         t_old = t
@@ -544,71 +451,26 @@ def integrate_kernel(
 
         if event_direction != 0:
             v_new = sliding_velocity(t, y, sf, si) - event_level
-            if event_direction == 2:
-                crossed = v_old != 0.0 and v_new * v_old <= 0.0
-            elif event_direction < 0:
-                crossed = v_old > 0.0 and v_new <= 0.0
-            else:
-                crossed = v_old < 0.0 and v_new >= 0.0
-            if crossed:
-                # Locate the zero of v on the dense output (Illinois regula falsi).
-                ta = t_old
-                tb = t
-                va = v_old
-                vb = v_new
-                side = 0
-                tc = tb
-                for _ in range(100):
-                    tc = (ta * vb - tb * va) / (vb - va)
-                    if not (ta < tc < tb):
-                        tc = 0.5 * (ta + tb)
-                    dense_eval(tc, t_old, h_dense, y_old, q, ytmp)
-                    vc = sliding_velocity(tc, ytmp, sf, si) - event_level
-                    if vc * vb > 0.0:
-                        tb = tc
-                        vb = vc
-                        if side == -1:
-                            va *= 0.5
-                        side = -1
-                    elif vc * va > 0.0:
-                        ta = tc
-                        va = vc
-                        if side == 1:
-                            vb *= 0.5
-                        side = 1
-                    else:
-                        break
-                    if tb - ta <= 4.0 * EPS * max(abs(tb), 1.0):
-                        break
-                dense_eval(tc, t_old, h_dense, y_old, q, y)
-                t = tc
+            if crossed(event_direction, v_old, v_new):
+                t = locate_event(
+                    DENSE_COLLOCATION, t_old, t, v_old, v_new, h_dense, y_old, y, q,
+                    sf, si, event_level, ytmp, y,
+                )  # fmt: skip
                 event = 1.0
             v_old = v_new
 
-        while k_sample < ns and sample_t[k_sample] <= t:
-            dense_eval(sample_t[k_sample], t_old, h_dense, y_old, q, ytmp)
-            for j in range(n):
-                samples_out[k_sample, j] = ytmp[j]
-            k_sample += 1
+        k_sample = sample_dense(
+            DENSE_COLLOCATION, t, t_old, h_dense, y_old, y, q, sample_t, k_sample, samples_out
+        )
         if event > 0.0:
             break
         if t >= t_bound and t < t1:
-            ib += 1
-            t_bound = t1
-            if ib < breaks.shape[0] and breaks[ib] < t1:
-                t_bound = breaks[ib]
+            ib, t_bound = next_knot(breaks, ib, t1)
         if steps >= max_steps and t < t1:
             status = 3
             break
 
     for j in range(n):
         y_out[j] = y[j]
-    stats[0] = steps
-    stats[1] = nrej
-    stats[2] = nfev
-    stats[3] = njev
-    stats[4] = nlu
-    stats[5] = t
-    stats[6] = h_abs
-    stats[7] = event
+    pack_stats(stats, steps, nrej, nfev, njev, nlu, t, h_abs, event)
     return status, k_sample

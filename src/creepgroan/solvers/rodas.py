@@ -89,6 +89,20 @@ import numpy as np
 from numba import njit
 
 from creepgroan.solvers import _system
+from creepgroan.solvers._stepping import (
+    DENSE_ROSENBROCK,
+    crossed,
+    event_start,
+    first_knot,
+    initial_step,
+    locate_event,
+    lu_factor,
+    lu_solve,
+    next_knot,
+    pack_stats,
+    sample_dense,
+    sample_start,
+)
 from creepgroan.solvers._system import (
     LAW,
     N_FT,
@@ -106,16 +120,12 @@ from creepgroan.solvers._system import (
     sliding_velocity,
 )
 from creepgroan.solvers._system import _velocity as velocity_inline
-from creepgroan.solvers.radau import STATUS_MESSAGES, _initial_step, lu_factor, lu_solve
-
-#: :func:`~creepgroan.solvers.radau.lu_factor`, inlined into the step loop.
-lu_factor_inline = njit(cache=True, inline="always", error_model="numpy")(lu_factor.py_func)
+from creepgroan.solvers.radau import STATUS_MESSAGES
 
 __all__ = [
     "RODAS4",
     "RODAS5P",
     "STATUS_MESSAGES",
-    "dense_eval",
     "rodas4_kernel",
     "rodas5p_kernel",
 ]
@@ -291,16 +301,7 @@ RODAS4 = (0.25, _R4_A, _R4_C, _R4_c, _R4_d, _R4_H, 4, 3, 3)
 RODAS5P = (0.21193756319429014, _R5P_A, _R5P_C, _R5P_c, _R5P_d, _R5P_H, 5, 4, 4)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def dense_eval(tau, t_old, h, y_old, y_new, q, out):
-    """Continuous extension of the last step at ``tau`` (``q``: the three dense vectors)."""
-    th = (tau - t_old) / h
-    th1 = 1.0 - th
-    for i in range(y_old.shape[0]):
-        out[i] = th1 * y_old[i] + th * (y_new[i] + th1 * (q[0, i] + th * (q[1, i] + th * q[2, i])))
-
-
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _depends_on_time(t, sf, si):
     """Whether ``f`` depends on ``t`` explicitly on the schedule piece at ``t``.
 
@@ -318,14 +319,14 @@ def _depends_on_time(t, sf, si):
     return False
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _difference_step(t, t_bound):
     """The forward difference's increment in ``t``: ``rodas.f``'s, inside ``[t, t_bound)``."""
     delt = min(math.sqrt(EPS * max(1e-5, abs(t))), 0.5 * (t_bound - t))
     return (t + delt) - t
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _time_to_kink(t, y, f, sf, si, delt):
     """Time until the sliding velocity reaches zero at its present rate (inf: moving away).
 
@@ -357,7 +358,6 @@ def _integrate(
     arguments and the result are those of :func:`creepgroan.solvers.radau.integrate_kernel`.
     """
     n = y0.shape[0]
-    ns = sample_t.shape[0]
     s = c.shape[0]
     y = y0.copy()
     f = np.empty(n)
@@ -387,34 +387,22 @@ def _integrate(
     h_dense = 1.0
 
     t = t0
-    while k_sample < ns and sample_t[k_sample] <= t0:
-        for i in range(n):
-            samples_out[k_sample, i] = y[i]
-        k_sample += 1
-
-    ib = 0
-    while ib < breaks.shape[0] and breaks[ib] <= t0:
-        ib += 1
-    t_bound = t1
-    if ib < breaks.shape[0] and breaks[ib] < t1:
-        t_bound = breaks[ib]
+    k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
+    ib, t_bound = first_knot(breaks, t0, t1)
 
     if fixed_step > 0.0:
         h_abs = fixed_step
     elif first_step > 0.0:
         h_abs = first_step
     else:
-        h_abs = _initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
+        h_abs = initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
         nfev += 1
     h_acc = -1.0
     err_acc = 1.0
     status = 0
     steps = 0
     event = 0.0
-    v_old = sliding_velocity(t, y, sf, si) - event_level
-    if abs(v_old) <= 1e-10 * abs(event_level):
-        # Starting on the event surface (e.g. restarting at the last event): not armed yet.
-        v_old = 0.0
+    v_old = event_start(t, y, sf, si, event_level)
     err_norm = 0.0
     law = si[LAW]
     guard = fixed_step <= 0.0 and (law == 1 or law == 2 or law == 3)
@@ -424,7 +412,7 @@ def _integrate(
         # f, the Jacobian and f_t at the step's start, kept through its rejections.
         t_right = np.nextafter(t, np.inf)
         if not f_valid:
-            rhs_inline(t_right, y, sf, si, f)  # also the first stage
+            rhs(t_right, y, sf, si, f)  # also the first stage
             nfev += 1
         f_valid = False
         jacobian(t_right, y, sf, si, jac)
@@ -478,7 +466,7 @@ def _integrate(
                 for j in range(n):
                     lu[i, j] = -jac[i, j]
                 lu[i, i] += diag
-            if not lu_factor_inline(lu, piv):
+            if not lu_factor(lu, piv):
                 status = 4
                 break
             nlu += 1
@@ -563,73 +551,28 @@ def _integrate(
 
         if event_direction != 0:
             v_new = sliding_velocity(t, y, sf, si) - event_level
-            if event_direction == 2:
-                crossed = v_old != 0.0 and v_new * v_old <= 0.0
-            elif event_direction < 0:
-                crossed = v_old > 0.0 and v_new <= 0.0
-            else:
-                crossed = v_old < 0.0 and v_new >= 0.0
-            if crossed:
-                # Locate the zero of v on the dense output (Illinois regula falsi).
-                ta = t_old
-                tb = t
-                va = v_old
-                vb = v_new
-                side = 0
-                tc = tb
-                for _ in range(100):
-                    tc = (ta * vb - tb * va) / (vb - va)
-                    if not (ta < tc < tb):
-                        tc = 0.5 * (ta + tb)
-                    dense_eval(tc, t_old, h_dense, y_old, y_end, q, ytmp)
-                    vc = sliding_velocity(tc, ytmp, sf, si) - event_level
-                    if vc * vb > 0.0:
-                        tb = tc
-                        vb = vc
-                        if side == -1:
-                            va *= 0.5
-                        side = -1
-                    elif vc * va > 0.0:
-                        ta = tc
-                        va = vc
-                        if side == 1:
-                            vb *= 0.5
-                        side = 1
-                    else:
-                        break
-                    if tb - ta <= 4.0 * EPS * max(abs(tb), 1.0):
-                        break
-                dense_eval(tc, t_old, h_dense, y_old, y_end, q, y)
-                t = tc
+            if crossed(event_direction, v_old, v_new):
+                t = locate_event(
+                    DENSE_ROSENBROCK, t_old, t, v_old, v_new, h_dense, y_old, y_end, q,
+                    sf, si, event_level, ytmp, y,
+                )  # fmt: skip
                 event = 1.0
             v_old = v_new
 
-        while k_sample < ns and sample_t[k_sample] <= t:
-            dense_eval(sample_t[k_sample], t_old, h_dense, y_old, y_end, q, ytmp)
-            for j in range(n):
-                samples_out[k_sample, j] = ytmp[j]
-            k_sample += 1
+        k_sample = sample_dense(
+            DENSE_ROSENBROCK, t, t_old, h_dense, y_old, y_end, q, sample_t, k_sample, samples_out
+        )
         if event > 0.0:
             break
         if t >= t_bound and t < t1:
-            ib += 1
-            t_bound = t1
-            if ib < breaks.shape[0] and breaks[ib] < t1:
-                t_bound = breaks[ib]
+            ib, t_bound = next_knot(breaks, ib, t1)
         if steps >= max_steps and t < t1:
             status = 3
             break
 
     for j in range(n):
         y_out[j] = y[j]
-    stats[0] = steps
-    stats[1] = nrej
-    stats[2] = nfev
-    stats[3] = njev
-    stats[4] = nlu
-    stats[5] = t
-    stats[6] = h_abs
-    stats[7] = event
+    pack_stats(stats, steps, nrej, nfev, njev, nlu, t, h_abs, event)
     return status, k_sample
 
 

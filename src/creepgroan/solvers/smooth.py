@@ -19,6 +19,7 @@ from creepgroan.errors import SolverError
 from creepgroan.friction import FrictionLaw
 from creepgroan.models import LinearMechanics, Schedule
 from creepgroan.solvers import _system, rodas
+from creepgroan.solvers.kernels import ensure_compiled
 from creepgroan.solvers.radau import STATUS_MESSAGES, integrate_kernel
 
 # The kernels are Numba dispatchers, which bind like methods when read from a class:
@@ -36,6 +37,8 @@ class Radau5:
     kernel: Callable = field(
         default=staticmethod(integrate_kernel), init=False, repr=False, compare=False
     )
+    #: The group of :mod:`creepgroan.solvers.kernels` the kernel belongs to.
+    kernel_group: str = field(default="radau", init=False, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,7 @@ class Rodas4:
     kernel: Callable = field(
         default=staticmethod(rodas.rodas4_kernel), init=False, repr=False, compare=False
     )
+    kernel_group: str = field(default="rodas", init=False, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,7 @@ class Rodas5P:
     kernel: Callable = field(
         default=staticmethod(rodas.rodas5p_kernel), init=False, repr=False, compare=False
     )
+    kernel_group: str = field(default="rodas", init=False, repr=False, compare=False)
 
 
 #: The solver :func:`integrate` uses unless it is given another.
@@ -280,6 +285,9 @@ def integrate(
     y_end = np.empty(n)
     err = np.zeros(n)
     stats = np.zeros(8)
+    group = getattr(solver, "kernel_group", None)
+    if group is not None:
+        ensure_compiled((group,))
     status, k = solver.kernel(
         *system.packed,
         y0,

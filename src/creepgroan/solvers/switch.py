@@ -82,6 +82,7 @@ from creepgroan.errors import ParameterError, SolverError
 from creepgroan.friction._base import FrictionLaw
 from creepgroan.models._base import LinearMechanics
 from creepgroan.models.schedule import Schedule
+from creepgroan.solvers.kernels import ensure_compiled
 
 __all__ = ["REVERSAL", "SLIP", "STICK", "SwitchEvent", "SwitchResult", "solve_switch"]
 
@@ -1064,6 +1065,7 @@ def solve_switch(
         Event or step budget exhausted, no consistent mode, non-finite state,
         a failed Radau phase; the message names the time and the state.
     """
+    ensure_compiled(("switch",))
     if not isinstance(mechanics, LinearMechanics):
         if hasattr(mechanics, "mechanics"):
             mechanics = mechanics.mechanics()

@@ -1,0 +1,69 @@
+"""Benchmark: start-up wall times of the command line and of ``import creepgroan``.
+
+Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_startup.py``
+
+Each line is the best of ``--runs`` fresh processes (wall clock, warm kernel
+cache and warm file cache), beside the bare interpreter (``python -c pass``)
+measured the same way in the same run:
+
+* ``import creepgroan`` (target <= 0.5 s);
+* ``creepgroan presets``, ``presets show idealized-brake`` and ``--help`` (target
+  <= 0.4 s for ``presets``);
+* ``creepgroan simulate idealized-brake --speed 0.2 --pressure 9 --duration 2
+  --out x.nc`` (target <= 1.2 s), after one untimed run that fills the cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CLI = [sys.executable, "-m", "creepgroan.cli.main"]
+
+
+def best_wall(cmd: list[str], runs: int) -> float:
+    best = float("inf")
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=5)
+    args = ap.parse_args()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"creepgroan start-up, best of {args.runs} fresh processes (wall); "
+        f"{os.cpu_count()} CPUs, load average at start {load:.1f}"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        out = str(Path(tmp) / "x.nc")
+        sim = [*CLI, "simulate", "idealized-brake", "--speed", "0.2", "--pressure", "9"]
+        sim += ["--duration", "2", "--out", out]
+        subprocess.run(sim, check=True, stdout=subprocess.DEVNULL)  # fill the kernel cache
+        rows = [
+            ("python -c pass", [sys.executable, "-c", "pass"], None),
+            ("import creepgroan", [sys.executable, "-c", "import creepgroan"], 0.5),
+            ("creepgroan presets", [*CLI, "presets"], 0.4),
+            ("creepgroan presets show", [*CLI, "presets", "show", "idealized-brake"], None),
+            ("creepgroan --help", [*CLI, "--help"], None),
+            ("simulate --duration 2 --out x.nc", sim, 1.2),
+        ]
+        for label, cmd, target in rows:
+            wall = best_wall(cmd, args.runs)
+            verdict = "" if target is None else f"  (target <= {target:g} s: "
+            if target is not None:
+                verdict += "met)" if wall <= target else "NOT met)"
+            print(f"  {label:34s} {wall:6.3f} s{verdict}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,173 @@
+"""Start-up: what the light commands import, the lazy namespaces, the compile notice.
+
+Each check runs a fresh interpreter (``sys.modules`` of this test process holds
+everything the other tests imported). Nothing here is timed: the start-up times
+are measured by ``benchmarks/bench_startup.py``.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import creepgroan
+from creepgroan.cli import main as cli_main
+
+HEAVY = ("numba", "scipy.signal", "xarray", "dask", "matplotlib")
+PACKAGES = ("", ".analysis", ".identify", ".countermeasures", ".signals", ".io", ".plot")
+
+
+def _python(code: str, **env) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **env},
+        timeout=600,
+        check=False,
+    )
+
+
+def _imported_after(code: str, modules=HEAVY) -> list[str]:
+    report = f"print(json.dumps([m for m in {list(modules)!r} if m in sys.modules]))"
+    probe = f"{code}\nimport json, sys\n{report}"
+    res = _python(probe)
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize(
+    "argv", [["presets"], ["presets", "show", "idealized-brake"], ["--help"], ["simulate", "-h"]]
+)
+def test_light_commands_do_not_import_the_numerical_stack(argv):
+    code = (
+        "import contextlib, io\n"
+        "from creepgroan.cli.main import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        f"        rc = main({argv!r})\n"
+        "    except SystemExit as exc:\n"
+        "        rc = exc.code\n"
+        "assert rc == 0, rc"
+    )
+    heavy = HEAVY if argv[0] != "simulate" else ("numba", "xarray", "dask", "matplotlib")
+    assert _imported_after(code, heavy) == []
+
+
+def test_import_creepgroan_is_light():
+    assert _imported_after("import creepgroan", (*HEAVY, "scipy", "pyuff", "nptdms")) == []
+
+
+def test_help_lists_every_command_with_a_line():
+    res = subprocess.run(
+        [sys.executable, "-m", "creepgroan.cli.main", "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert res.returncode == 0, res.stderr
+    for name in cli_main.COMMANDS:
+        lines = [ln for ln in res.stdout.splitlines() if ln.strip().startswith(name)]
+        assert lines, name
+        assert cli_main.summary(name), name  # a description, from the module docstring
+
+
+def test_summaries_read_without_import_match_the_docstrings():
+    import importlib
+
+    for name, module in cli_main.COMMANDS.items():
+        text = cli_main.summary(name)
+        doc = importlib.import_module(module).__doc__.strip().splitlines()[0]
+        assert text in doc, (name, text, doc)
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_lazy_names_resolve_and_match_the_stub(package):
+    mod = __import__(f"creepgroan{package}", fromlist=["_"])
+    stub = Path(mod.__file__).with_suffix(".pyi")
+    tree = ast.parse(stub.read_text())
+    names = {
+        alias.asname or alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert names <= set(mod.__all__)
+    for name in names:
+        assert getattr(mod, name) is not None, name
+    assert set(dir(mod)) >= names
+
+
+def test_a_name_that_is_also_a_module_stays_the_function():
+    res = _python(
+        "import creepgroan.analysis.stability, creepgroan.analysis.bifurcation\n"
+        "from creepgroan import analysis\n"
+        "assert callable(analysis.stability) and callable(analysis.bifurcation)\n"
+        "assert analysis.stability.__module__ == 'creepgroan.analysis.stability'\n"
+    )
+    assert res.returncode == 0, res.stderr
+
+
+def test_top_level_names_of_every_layer():
+    for name in (
+        "simulate",
+        "creep_groan_map",
+        "stability",
+        "identify_bristle",
+        "observe",
+        "fit_frf",
+        "dither_maps",
+        "parameter_sweep",
+        "run_manoeuvre",
+        "load_preset",
+        "Bristle",
+        "TwoDof",
+        "Rodas4",
+        "summarize",
+    ):
+        assert name in creepgroan.__all__, name
+    assert creepgroan.__version__
+    with pytest.raises(AttributeError):
+        creepgroan.no_such_name  # noqa: B018
+
+
+def test_compile_notice_on_a_cold_cache_only(tmp_path):
+    """A command with an empty kernel cache says it compiles; the same command then does not.
+
+    The Coulomb preset runs the switch method, the smallest kernel group: this
+    test compiles it from nothing (some seconds).
+    """
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    argv = ["simulate", "idealized-brake-coulomb", "--duration", "0.01"]
+    code = f"import sys\nfrom creepgroan.cli.main import main\nsys.exit(main({argv!r}))"
+    first = _python(code, **env)
+    assert first.returncode == 0, first.stderr
+    assert "compiling solver kernels (first run only, about" in first.stderr
+    assert "switch:" in first.stderr
+    assert "stick-slip" in first.stdout or first.stdout.strip()
+    second = _python(code, **env)
+    assert second.returncode == 0, second.stderr
+    assert "compiling" not in second.stderr
+    assert second.stdout == first.stdout
+
+
+def test_cache_goes_to_the_user_cache_directory_unless_set():
+    code = (
+        "import os\nos.environ.pop('NUMBA_CACHE_DIR', None)\n"
+        "import creepgroan.solvers, numba.core.config as c\n"
+        "print(c.CACHE_DIR)\nprint(creepgroan.solvers.default_cache_dir())"
+    )
+    res = _python(code)
+    assert res.returncode == 0, res.stderr
+    used, default = res.stdout.split()
+    assert used == default
+    src = Path(creepgroan.__file__).resolve().parent
+    assert not Path(used).resolve().is_relative_to(src)
+    set_dir = _python("import creepgroan.solvers, numba.core.config as c; print(c.CACHE_DIR)")
+    assert set_dir.stdout.strip() == os.environ.get("NUMBA_CACHE_DIR", default)
