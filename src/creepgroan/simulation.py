@@ -8,15 +8,31 @@ event-driven switch method with closed-form phases.
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
+from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
+from creepgroan.models.serialize import dump_model
 from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
+from creepgroan.solvers.switch import solve_switch
+
+__all__ = [
+    "INITIAL_STATES",
+    "STICK_LOAD_FRACTION",
+    "InitialState",
+    "compile_model",
+    "initial_state",
+    "model_attributes",
+    "run_system",
+    "simulate",
+    "to_dataset",
+]
 
 #: The initial states ``simulate`` knows (``--initial``).
 INITIAL_STATES = ("stick", "equilibrium", "rest")
@@ -24,6 +40,8 @@ INITIAL_STATES = ("stick", "equilibrium", "rest")
 #: Fraction of the break-away force held by the ``stick`` initial state.
 STICK_LOAD_FRACTION = 0.999
 
+#: Units and long names of the Dataset variables the structure and the contact define; the
+#: friction law's internal states bring their own (``FrictionLaw.state_units``).
 _VARIABLES = {
     "torsion_angle": ("rad", "shaft torsion angle dtheta = Omega0 t - theta"),
     "torsion_rate": ("rad/s", "shaft torsion rate"),
@@ -32,13 +50,20 @@ _VARIABLES = {
     "pad_acceleration": ("m/s^2", "pad acceleration"),
     "friction_force": ("N", "friction force F_R"),
     "relative_velocity": ("m/s", "sliding velocity v = (Omega0 - dtheta_dot) r - xdot"),
-    "bristle_deflection": ("m", "mean bristle deflection z"),
-    "tip_elongation": ("m", "Prandtl-Tomlinson spring elongation"),
-    "slip_distance": ("m", "Prandtl-Tomlinson slip distance"),
     "speed": ("rad/s", "motor speed Omega0"),
     "normal_force": ("N", "normal force N"),
     "pressure": ("bar", "brake pressure"),
 }
+
+
+def _attributes(name: str, law) -> dict[str, str]:
+    """Units and long name of a Dataset variable: the table above, else the law's own."""
+    if name in _VARIABLES:
+        unit, long_name = _VARIABLES[name]
+    else:
+        i = law.state_names.index(name)
+        unit, long_name = law.state_units[i], law.state_long_names[i]
+    return {"units": unit, "long_name": long_name}
 
 
 @dataclass(frozen=True)
@@ -88,6 +113,62 @@ def initial_state(system: CompiledSystem, kind: str, t0: float = 0.0) -> Initial
     return InitialState(np.concatenate([np.zeros(m), qd, np.zeros(law.n_states)]), stick=True)
 
 
+#: Most output samples of a simulation without ``force=True`` (``--force``).
+MAX_SAMPLES = 10_000_000
+#: Output samples per period of the shaft's torsional eigenfrequency, at least.
+SAFE_SAMPLES_PER_PERIOD = 10
+#: Bytes per output sample (state, derived variables and their copies).
+BYTES_PER_SAMPLE = 400
+
+
+def check_samples(
+    duration: float, sample_rate: float, *, force: bool = False, where: str = "sample_rate"
+) -> int:
+    """Refuse more than :data:`MAX_SAMPLES` output samples unless ``force``; returns them.
+
+    Also refused with ``force``: an output that would take more than half the memory.
+    """
+    n = duration * sample_rate + 1
+    nbytes = n * BYTES_PER_SAMPLE
+    estimate = (
+        f"{duration:g} s at {sample_rate:g} Hz is {n:.4g} samples (about {nbytes / 1e9:.3g} GB)"
+    )
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        total = 0
+    if total and nbytes > 0.5 * total:
+        raise ParameterError(
+            where, f"{estimate}: more than half of this machine's memory; lower the sample rate"
+        )
+    if n > MAX_SAMPLES and not force:
+        raise ParameterError(
+            where,
+            f"{estimate}: more than {MAX_SAMPLES:.0e} samples; lower the sample rate or the "
+            "duration, or add --force (force=True)",
+        )
+    return int(n)
+
+
+def check_aliasing(model: BrakeModel, sample_rate: float, *, force: bool = False) -> None:
+    """Refuse a sample rate below ``SAFE_SAMPLES_PER_PERIOD`` x the torsional eigenfrequency.
+
+    The stick-slip frequency lies below the shaft's torsional eigenfrequency
+    ``sqrt(k / J) / (2 pi)`` and rises toward it with the speed (thesis 4.2.3); a
+    coarser record aliases the oscillation and hides the stick phases.
+    """
+    shaft = model.structure.shaft
+    f = float(np.sqrt(shaft.stiffness / shaft.inertia) / (2 * np.pi))
+    need = SAFE_SAMPLES_PER_PERIOD * f
+    if sample_rate < need and not force:
+        raise ParameterError(
+            "sample_rate",
+            f"{sample_rate:g} Hz is below {SAFE_SAMPLES_PER_PERIOD} x the shaft's torsional "
+            f"eigenfrequency ({f:.3g} Hz): the stick-slip would alias; use >= {need:.3g} Hz, "
+            "or add --force (force=True)",
+        )
+
+
 def compile_model(model: BrakeModel) -> CompiledSystem:
     """The compiled system of ``model`` at its operating point."""
     return CompiledSystem.from_parts(
@@ -112,6 +193,7 @@ def simulate(
     stick_tolerance: float = 0.01,
     progress: Callable[[float], None] | None = None,
     solver=None,
+    force: bool = False,
 ) -> xr.Dataset:
     """Simulate ``model`` for ``duration`` seconds.
 
@@ -141,20 +223,31 @@ def simulate(
     solver : solver object, optional
         The stiff integrator for smooth laws: ``creepgroan.solvers.smooth.Radau5()``
         (default), ``Rodas4()`` or ``Rodas5P()`` (see ``docs/solvers.md``).
+    force : bool
+        Run beyond :data:`MAX_SAMPLES` samples, or at a sample rate below
+        :data:`SAFE_SAMPLES_PER_PERIOD` samples per period of the shaft's torsional
+        eigenfrequency (see :func:`check_aliasing`).
 
     Returns
     -------
     xarray.Dataset
         See ``docs/dataset-schema.md``.
     """
-    if not np.isfinite(duration) or duration <= 0:
-        raise ParameterError("duration", f"must be a finite time > 0 s, got {duration}")
-    if not np.isfinite(sample_rate) or sample_rate <= 0:
-        raise ParameterError("sample-rate", f"must be > 0 Hz, got {sample_rate}")
+    from creepgroan._validate import instance, real, real_positive, tolerance
+
+    instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
+    duration = real_positive("duration", duration, " s")
+    sample_rate = real_positive("sample_rate", sample_rate, " Hz")
+    rtol = real_positive("rtol", rtol)
+    if atol is not None:
+        atol = tolerance("atol", atol)
+    stick_tolerance = real("stick_tolerance", stick_tolerance)
+    check_samples(duration, sample_rate, force=force)
     if not 0 < stick_tolerance < 1:
         raise ParameterError("stick-tolerance", f"must lie in (0, 1), got {stick_tolerance}")
     if speed is not None or pressure is not None or normal_force is not None:
         model = model.at(speed=speed, pressure=pressure, normal_force=normal_force)
+    check_aliasing(model, sample_rate, force=force)
     system = compile_model(model)
     init = initial_state(system, initial)
     n_samples = int(np.floor(duration * sample_rate + 1e-9)) + 1
@@ -164,10 +257,13 @@ def simulate(
         solver = "switch-closed-form"
     else:
         solver = solver or DEFAULT_SOLVER
-        states = _run_smooth(system, init.state, times, duration, rtol, atol, progress, solver)
+        if atol is None:
+            atol = rtol * system.typical_scales()  # the integrator's own default
+        atol = np.broadcast_to(np.asarray(atol, dtype=float), (system.n_states,)).copy()
+        states = run_system(system, init.state, times, rtol, atol, progress, solver)
         stick = friction = None
         solver = solver.name
-    ds = _dataset(model, system, times, states, stick, friction, stick_tolerance)
+    ds = to_dataset(model, system, times, states, stick, friction, stick_tolerance)
     ds.attrs.update(
         {
             "initial": initial,
@@ -176,16 +272,57 @@ def simulate(
             "sample_rate": float(sample_rate),
         }
     )
+    if atol is not None:  # smooth laws: the absolute tolerance of each state
+        ds.attrs["atol"] = atol
     return ds
 
 
-def _run_smooth(system, y0, times, duration, rtol, atol, progress, solver=None):
-    # Chunks of at most 1 s keep each kernel call's step budget independent of the
-    # duration; with a progress callback, finer chunks (at most 50) report progress.
-    n_chunks = int(np.ceil(duration / 1.0))
-    if progress is not None:
-        n_chunks = max(n_chunks, min(50, int(np.ceil(duration / 0.1))))
-    n_chunks = max(n_chunks, 1)
+def run_system(
+    system: CompiledSystem,
+    y0: np.ndarray,
+    times: np.ndarray,
+    rtol: float = 1e-8,
+    atol=None,
+    progress: Callable[[float], None] | None = None,
+    solver=None,
+    *,
+    duration: float | None = None,
+) -> np.ndarray:
+    """Integrate a smooth compiled system from ``y0`` at ``times[0] = 0`` and sample it.
+
+    Parameters
+    ----------
+    system : CompiledSystem
+        A system with a smooth friction law.
+    y0 : ndarray (n_states,)
+        Initial state at t = 0.
+    times : ndarray (k,)
+        Increasing output times [s] starting at 0.
+    rtol, atol, solver
+        As :func:`simulate`.
+    progress : callable, optional
+        Called with the fraction done (0..1) after each chunk.
+    duration : float, optional
+        End of the integration [s] (default ``times[-1]``).
+
+    Returns
+    -------
+    ndarray (k, n_states)
+        The states at ``times``.
+
+    Raises
+    ------
+    SolverError
+        When the integrator fails (:func:`creepgroan.solvers.smooth.raise_failure`).
+
+    Notes
+    -----
+    The run is cut into chunks of at most 1 s of simulated time: each kernel call's step
+    budget stays independent of the duration. The chunking, hence the result, does not
+    depend on whether ``progress`` is given; progress is reported once per chunk.
+    """
+    duration = float(times[-1]) if duration is None else float(duration)
+    n_chunks = max(int(np.ceil(duration / 1.0)), 1)
     edges = np.linspace(0.0, duration, n_chunks + 1)
     states = np.empty((times.size, system.n_states))
     y = y0
@@ -216,8 +353,6 @@ def _run_smooth(system, y0, times, duration, rtol, atol, progress, solver=None):
 
 
 def _run_switch(system, init, times, duration, rtol, progress):
-    from creepgroan.solvers.switch import solve_switch
-
     res = solve_switch(
         system.mechanics,
         system.law,
@@ -235,18 +370,34 @@ def _run_switch(system, init, times, duration, rtol, progress):
     return res.states, np.asarray(res.stick, dtype=bool), np.asarray(res.friction_force)
 
 
-def _dataset(model, system, times, states, stick, friction, stick_tolerance):
-    from creepgroan import __version__
-    from creepgroan.solvers import _system
+def to_dataset(
+    model: BrakeModel,
+    system: CompiledSystem,
+    times: np.ndarray,
+    states: np.ndarray,
+    stick: np.ndarray | None = None,
+    friction: np.ndarray | None = None,
+    stick_tolerance: float = 0.01,
+) -> xr.Dataset:
+    """The simulation Dataset (``docs/dataset-schema.md``) of sampled states.
 
+    Parameters
+    ----------
+    model : BrakeModel
+        The model (its attributes and TOML go into the Dataset's attributes).
+    system : CompiledSystem
+        The compiled system that produced ``states``.
+    times : ndarray (k,)
+        Sample times [s].
+    states : ndarray (k, n_states)
+    stick, friction : ndarray (k,), optional
+        Set-valued laws: the switch method's stick flags and constraint forces; smooth
+        laws leave them None (stick is then ``|v| < stick_tolerance r |Omega0|``).
+    stick_tolerance : float
+        See :func:`simulate`.
+    """
     mech, law = system.mechanics, system.law
-    n = times.size
-    fr = np.empty(n)
-    vel = np.empty(n)
-    spd = np.empty(n)
-    nf = np.empty(n)
-    dy = np.empty((n, system.n_states))
-    _system.outputs(times, np.ascontiguousarray(states), *system.packed, fr, vel, spd, nf, dy)
+    fr, vel, spd, nf, dy = system.outputs(times, states)
     m = mech.n_positions
     data = {
         "torsion_angle": states[:, 0],
@@ -277,11 +428,7 @@ def _dataset(model, system, times, states, stick, friction, stick_tolerance):
     if model.operating.pressure is not None:
         data["pressure"] = model.operating.pressure(times)
     ds = xr.Dataset(
-        {
-            k: ("time", v, {"units": _VARIABLES[k][0], "long_name": _VARIABLES[k][1]})
-            for k, v in data.items()
-            if k != "stick"
-        },
+        {k: ("time", v, _attributes(k, law)) for k, v in data.items() if k != "stick"},
         coords={"time": ("time", times, {"units": "s", "long_name": "time"})},
     )
     ds["stick"] = ("time", data["stick"], {"long_name": "contact sticks"})
@@ -292,8 +439,6 @@ def _dataset(model, system, times, states, stick, friction, stick_tolerance):
 
 def model_attributes(model: BrakeModel) -> dict:
     """Flat ``section.key`` attributes of a model (scalar parameters), plus its TOML."""
-    from creepgroan.io.model_file import dump_model
-
     attrs = {
         "model_name": model.name,
         "structure": model.structure.kind,

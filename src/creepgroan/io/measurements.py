@@ -57,6 +57,8 @@ from creepgroan.io.channels import (
     dumps_channel_map,
     load_channel_map,
 )
+from creepgroan.io.netcdf import read_netcdf
+from creepgroan.io.units import convert
 
 __all__ = [
     "FORMATS",
@@ -187,7 +189,6 @@ def convert_values(values, unit: str | None, target: str, where: str, what: str 
     ParameterError
         No unit, an unknown unit, or one that does not convert to ``target``.
     """
-    from creepgroan.io.units import convert
 
     suffix = f" ({what})" if what else ""
     x = np.asarray(values, dtype=float)
@@ -286,14 +287,17 @@ def _read_csv(path: str) -> RawFile:
     cells = next(csv.reader([header_line.rstrip("\r\n")], delimiter=delimiter))
     columns = _parse_header(path, cells)
     try:
-        data = np.loadtxt(
-            path,
-            delimiter=delimiter,
-            skiprows=skipped + 1,
-            ndmin=2,
-            comments="#",
-            encoding="utf-8-sig",
-        )
+        with warnings.catch_warnings():
+            # an empty body is reported below, as an error
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data", UserWarning)
+            data = np.loadtxt(
+                path,
+                delimiter=delimiter,
+                skiprows=skipped + 1,
+                ndmin=2,
+                comments="#",
+                encoding="utf-8-sig",
+            )
     except ValueError as exc:
         raise ParameterError(path, f"bad data row: {exc}") from None
     if data.shape[0] == 0:
@@ -395,6 +399,9 @@ def _read_tdms(path: str) -> RawFile:
 def _uff_sets(path: str) -> list[dict]:
     import pyuff
 
+    from creepgroan.io.frf_files import check_uff_complete
+
+    check_uff_complete(path, [])
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ResourceWarning)
@@ -407,6 +414,7 @@ def _uff_sets(path: str) -> list[dict]:
         raise ParameterError(path, f"not a readable universal file ({exc})") from None
     if isinstance(sets, dict):
         sets = [sets]
+    check_uff_complete(path, [s for s in sets if s.get("type") == 58])
     out = [s for s in sets if s.get("type") == 58]
     if not out:
         raise ParameterError(path, "no dataset 58 (function at nodal DOF) in the universal file")
@@ -472,7 +480,6 @@ def _read_uff(path: str) -> RawFile:
 
 
 def _read_netcdf(path: str) -> RawFile:
-    from creepgroan.io.netcdf import read_netcdf
 
     ds = read_netcdf(path)
     if "time" not in ds.dims:

@@ -4,7 +4,7 @@ The structure is linear (:class:`~creepgroan.models.LinearMechanics`)::
 
     dx/dt = A x + b_F F_R + b_a dOmega0/dt,      v = r Omega0(t) + c . x
 
-and the friction law is set-valued (thesis Eq. 3.3, with guide errata 2: the
+and the friction law is set-valued (thesis Eq. 3.3, with errata 2: the
 bound is a force, ``mu_s N``)::
 
     slip  (v != 0):  F_R = N(t) mu_k(|v|) sgn(v)
@@ -35,7 +35,7 @@ Stick (Eq. 3.5, 3.7, 3.15, 3.19)
     form. For the 1-DOF model this is ``dtheta_dot = Omega0``, ``F_stick =
     (k dtheta + d Omega0) / r`` (Eq. 3.7, errata 2); for the 2-DOF model it is
     ``(m + I/r^2) xdd + d_x xdot + k_x x = (k_theta dtheta + d_theta
-    dtheta_dot)/r`` with ``F_stick = m xdd + d_x xdot + k_x x`` (guide errata 4,
+    dtheta_dot)/r`` with ``F_stick = m xdd + d_x xdot + k_x x`` (errata 4,
     Eq. 3.15-3.16).
 
 Events
@@ -79,9 +79,10 @@ from scipy.linalg import matrix_balance
 from scipy.optimize import brentq
 
 from creepgroan.errors import ParameterError, SolverError
-from creepgroan.friction._base import FrictionLaw
-from creepgroan.models._base import LinearMechanics
+from creepgroan.friction import FrictionLaw
+from creepgroan.models import LinearMechanics
 from creepgroan.models.schedule import Schedule
+from creepgroan.solvers.kernels import ensure_compiled
 
 __all__ = ["REVERSAL", "SLIP", "STICK", "SwitchEvent", "SwitchResult", "solve_switch"]
 
@@ -1064,6 +1065,7 @@ def solve_switch(
         Event or step budget exhausted, no consistent mode, non-finite state,
         a failed Radau phase; the message names the time and the state.
     """
+    ensure_compiled(("switch",))
     if not isinstance(mechanics, LinearMechanics):
         if hasattr(mechanics, "mechanics"):
             mechanics = mechanics.mechanics()
