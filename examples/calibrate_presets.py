@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "examples" / "data"
 PRESETS = ROOT / "src" / "creepgroan" / "presets"
 
-#: preset -> (start preset, points file, free keys, title, header comment)
+#: preset -> (start preset, points file, free keys, title)
 JOBS = {
     "idealized": (
         "idealized-brake",
@@ -39,11 +39,16 @@ JOBS = {
 }
 
 
+#: Start values other than the preset's (``--set`` items): the real brake starts where a
+#: first run from the preset (15 steps, 2.10 / 1.34 bar) stopped, to finish the fit.
+STARTS = {"real": ("brake.pressure_area=2.15e-3", "friction.stribeck_velocity=0.0236")}
+
+
 def run(which: str) -> None:
     start, points_file, free, title = JOBS[which]
-    model = cg.load_preset(start)
+    model = cg.resolve_model(start, STARTS.get(which, ()))
     points = read_calibration_points(DATA / points_file)
-    result = calibrate(model, points, free, progress=print)
+    result = calibrate(model, points, free, progress=print, max_iterations=25)
     print(result.summary())
     name = f"{start}-calibrated"
     notes = dict(result.model.notes)
