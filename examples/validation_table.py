@@ -87,7 +87,8 @@ def _loo(model, name: str) -> float:
 def _pct(model_value: float, measured: float) -> str:
     if not math.isfinite(model_value):
         return "none"
-    return f"{100 * (model_value - measured) / measured + 0.0:+.0f} %"
+    pct = 100 * (model_value - measured) / measured
+    return f"{pct if abs(pct) >= 0.5 else 0.0:+.0f} %"
 
 
 def rows_for(rig_name: str) -> list[str]:

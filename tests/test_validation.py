@@ -61,7 +61,7 @@ def test_idealized_calibrated_regions_of_chapter_6(speed, pressure):
 def test_idealized_calibrated_leave_one_out_errors():
     """Every measured critical point predicted by a fit that did not see it.
 
-    Tolerance 11 %: the goal is 10 %; p_c12 at 0.2 rad/s misses it (+10.4 %, the best the
+    Tolerance 11 %: the goal is 10 %; p_c12 at 0.2 rad/s misses it (+10.6 %, the best the
     model with area, mu_s and v_s free achieves, docs/calibration.md).
     """
     cal = cg.load_preset("idealized-brake-calibrated").calibration
