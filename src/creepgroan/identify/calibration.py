@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import time
 import tomllib
 import warnings
@@ -50,10 +51,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 import scipy.stats
+import xarray as xr
 
+import creepgroan
 from creepgroan.errors import CreepgroanError, ParameterError
 from creepgroan.identify.boundaries import model_boundary
 from creepgroan.io.calibration_points import BOUNDARY_12, BOUNDARY_23, CalibrationPoint
+from creepgroan.io.model_file import apply_overrides, dump_model, parse_model
 from creepgroan.models import BrakeModel
 
 __all__ = [
@@ -84,7 +88,6 @@ _LIMITS = {
 
 
 def _key_value(tree: Mapping, key: str):
-    import re
 
     node = tree
     for part in key.split("."):
@@ -114,7 +117,6 @@ class ParameterSpace:
     """
 
     def __init__(self, model: BrakeModel, keys: Sequence[str], bounds: Mapping | None = None):
-        from creepgroan.io.model_file import dump_model
 
         if not keys:
             raise ParameterError("--free", "give at least one parameter to fit")
@@ -186,7 +188,6 @@ class ParameterSpace:
 
     def model_at(self, values, overrides: Sequence[str] = ()) -> BrakeModel:
         """The model with the free parameters at ``values`` (and per-point overrides)."""
-        from creepgroan.io.model_file import apply_overrides, parse_model
 
         tree = copy.deepcopy(self.tree)
         items = [f"{k}={float(v)!r}" for k, v in zip(self.keys, values, strict=True)]
@@ -404,7 +405,6 @@ class Calibration:
 
     def record(self) -> dict:
         """The ``[calibration]`` table of the calibrated model file."""
-        from creepgroan import __version__
 
         def num(x):
             return float(x) if math.isfinite(x) else "nan"
@@ -445,7 +445,7 @@ class Calibration:
             "method": self.method,
             "seed": -1 if self.seed is None else int(self.seed),
             "start_model": self.start_model.name,
-            "creepgroan_version": __version__,
+            "creepgroan_version": creepgroan.__version__,
             "free": list(self.keys),
             "residual": "relative: (model - measured) / measured, times the weight",
             "rms_residual": float(self.rms_error),
@@ -457,7 +457,6 @@ class Calibration:
 
     def to_toml(self) -> str:
         """The calibrated model file (loads with :func:`~creepgroan.io.model_file.load_model`)."""
-        from creepgroan.io.model_file import dump_model
 
         return dump_model(self.model)
 
@@ -504,7 +503,6 @@ class Calibration:
 
     def to_dataset(self):
         """The result as an :class:`xarray.Dataset` (dims ``point``, ``parameter``)."""
-        import xarray as xr
 
         p = self.points
         ds = xr.Dataset(
@@ -549,7 +547,6 @@ class Calibration:
 
         For the picture only (the fit never computes curves). NaN where a speed has none.
         """
-        from creepgroan.identify.boundaries import model_boundary as mb
 
         kinds = {q.load_kind for q in self.points}
         load_kind = "pressure" if "pressure" in kinds else "normal_force"
@@ -568,7 +565,7 @@ class Calibration:
                     vals.append(np.nan)
                     continue
                 try:
-                    guess = mb(self.model, pt, guess, rel_tol=1e-3)
+                    guess = model_boundary(self.model, pt, guess, rel_tol=1e-3)
                     vals.append(guess)
                 except CreepgroanError:
                     vals.append(np.nan)
@@ -685,7 +682,6 @@ def calibrate(
         raise ParameterError("POINTS", "no measured points")
     if free is None:
         space0 = ParameterSpace.__new__(ParameterSpace)
-        from creepgroan.io.model_file import dump_model
 
         space0.tree = tomllib.loads(dump_model(model.replace(calibration=None)))
         free = [k for k in DEFAULT_FREE if _key_value(space0.tree, k) is not None]
@@ -764,7 +760,6 @@ def calibrate(
 
 def predict_points(model: BrakeModel, points: Sequence[CalibrationPoint]) -> np.ndarray:
     """The model's critical value at each point (NaN where it has no such boundary)."""
-    from creepgroan.io.model_file import apply_overrides, dump_model, parse_model
 
     out = []
     base = tomllib.loads(dump_model(model.replace(calibration=None)))

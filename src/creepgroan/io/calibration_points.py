@@ -34,6 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from creepgroan.errors import ParameterError
+from creepgroan.identify.experimental_map import ramp_boundary, read_boundary_points
+from creepgroan.io.measurements import read_measurement
+from creepgroan.io.netcdf import read_netcdf
+from creepgroan.io.units import convert
 
 __all__ = ["BOUNDARY_12", "BOUNDARY_23", "CalibrationPoint", "read_calibration_points"]
 
@@ -155,7 +159,6 @@ def _header(cell: str) -> tuple[str, str | None]:
 
 
 def _value(where: str, text: str, unit: str | None, target: str) -> float:
-    from creepgroan.io.units import convert
 
     try:
         x = float(text)
@@ -254,7 +257,6 @@ def read_calibration_points(path: str | Path) -> list[CalibrationPoint]:
 
 
 def _from_map_table(path) -> list[CalibrationPoint]:
-    from creepgroan.identify.experimental_map import read_boundary_points
 
     bp = read_boundary_points(path)
     return points_from_boundary_points(bp)
@@ -298,16 +300,12 @@ def points_from_ramps(paths, model=None, channels=None) -> list[CalibrationPoint
     channels : str, optional
         Channel map of the recordings.
     """
-    from creepgroan.identify.experimental_map import ramp_boundary
-    from creepgroan.io.measurements import read_measurement
 
     out: list[CalibrationPoint] = []
     for path in paths:
         where = str(path)
         ds = None
         if str(path).lower().endswith(".nc"):
-            from creepgroan.io.netcdf import read_netcdf
-
             ds = read_netcdf(path)
         if ds is not None and "ramp.quantity" in ds.attrs:
             quantity = str(ds.attrs["ramp.quantity"])
