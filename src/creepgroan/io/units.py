@@ -18,6 +18,8 @@ import functools
 from dataclasses import dataclass
 
 from creepgroan.errors import ParameterError
+from creepgroan.models import STRUCTURES
+from creepgroan.models.tables import SHAFT_TABLE
 
 __all__ = ["KEY_UNITS", "KeyUnit", "convert", "convert_key", "unit_registry"]
 
@@ -38,22 +40,21 @@ class KeyUnit:
     what: str
 
 
-#: ``section.key`` -> documented unit. Schedule knots of ``operating.*`` use the
-#: unit of their key for ``value`` and seconds for ``time``.
+def _structure_units() -> dict[str, KeyUnit]:
+    """``[shaft]`` and the structures' tables, from their own declarations."""
+    out = {}
+    for table in (SHAFT_TABLE, *(t for cls in STRUCTURES.values() for t in cls.tables)):
+        for key, spec in table.keys.items():
+            if spec.kind != "integer":
+                out.setdefault(f"{table.section}.{key}", KeyUnit(spec.unit, spec.what))
+    return out
+
+
+#: ``section.key`` -> documented unit; the structures' keys as their tables declare them.
+#: Schedule knots of ``operating.*`` use the unit of their key for ``value`` and seconds for
+#: ``time``.
 KEY_UNITS: dict[str, KeyUnit] = {
-    "shaft.inertia": KeyUnit("kg*m^2", "a moment of inertia"),
-    "shaft.stiffness": KeyUnit("N*m", "a torsional stiffness"),
-    "shaft.damping": KeyUnit("N*m*s", "a torsional damping"),
-    "shaft.radius": KeyUnit("m", "a friction radius"),
-    "pad.mass": KeyUnit("kg", "a mass"),
-    "pad.stiffness": KeyUnit("N/m", "a stiffness"),
-    "pad.damping": KeyUnit("N*s/m", "a damping"),
-    "chain.masses": KeyUnit("kg", "a mass"),
-    "chain.stiffnesses": KeyUnit("N/m", "a stiffness"),
-    "chain.beta": KeyUnit("s", "a stiffness-proportional damping factor"),
-    "modes.alpha": KeyUnit("1/kg", "a modal gain"),
-    "modes.damping": KeyUnit("1/s", "a modal damping"),
-    "modes.stiffness": KeyUnit("1/s^2", "a modal stiffness"),
+    **_structure_units(),
     "friction.mu_static": KeyUnit("", "a friction coefficient"),
     "friction.mu_dynamic": KeyUnit("", "a friction coefficient"),
     "friction.stribeck_velocity": KeyUnit("m/s", "a velocity"),
