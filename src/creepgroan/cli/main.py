@@ -4,17 +4,25 @@ Each subcommand module defines ``add_parser(subparsers)`` returning its parser
 with ``set_defaults(run=...)``; ``run(args)`` returns the exit code. Every
 :class:`~creepgroan.errors.CreepgroanError` becomes one line
 ``error: <where>: <what>`` on stderr and exit code 2.
+
+A command is registered by one line in :data:`COMMANDS`. Only the module of the
+command that runs is imported: ``creepgroan --help`` lists every command with
+the first line of its module's docstring, read from the source file without
+importing it, so that start-up does not pay for the numerical stack.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import functools
 import importlib
+import importlib.util
 import os
 import sys
 import warnings
 
-from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning
+from creepgroan.errors import CreepgroanError, SuspiciousParameterWarning, Terminated
 
 #: Subcommand name -> module (under creepgroan.cli) that defines it.
 COMMANDS: dict[str, str] = {
@@ -32,6 +40,7 @@ COMMANDS: dict[str, str] = {
     "ramp": "creepgroan.cli.ramp",
     "simulate": "creepgroan.cli.simulate",
     "stability": "creepgroan.cli.stability",
+    "warmup": "creepgroan.cli.warmup",
 }
 
 
@@ -42,24 +51,97 @@ class _Parser(argparse.ArgumentParser):
         raise CreepgroanError(self.prog, message)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from creepgroan import __version__
+class _Version(argparse.Action):
+    """``--version``, reading the installed version only when asked (it costs 0.1 s)."""
 
+    def __call__(self, parser, namespace, values, option_string=None):
+        import creepgroan
+
+        print(f"creepgroan {creepgroan.__version__}")
+        parser.exit()
+
+
+def summary(name: str) -> str:
+    """One line about command ``name``: its module docstring's first line, not imported.
+
+    The leading ``\\`\\`creepgroan NAME\\`\\`:`` of the docstring is dropped.
+    """
+    module = COMMANDS[name]
+    doc = None
+    loaded = sys.modules.get(module)
+    if loaded is not None:
+        doc = loaded.__doc__
+    else:
+        spec = importlib.util.find_spec(module)
+        if spec is not None and spec.origin and spec.origin.endswith(".py"):
+            with open(spec.origin, encoding="utf-8") as fh:
+                doc = _leading_docstring(fh)
+    line = (doc or "").strip().split("\n", 1)[0].strip()
+    if line.startswith("``") and "``:" in line:
+        line = line.split("``:", 1)[1].strip()
+    return line.rstrip(".")
+
+
+def _leading_docstring(lines) -> str | None:
+    """The docstring at the top of a module's source, parsing only as far as it reaches."""
+    text = ""
+    for raw in lines:
+        text += raw
+        stripped = text.lstrip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        try:
+            tree = ast.parse(text)
+        except SyntaxError:
+            continue  # the docstring goes on
+        return ast.get_docstring(tree)
+    return None
+
+
+def _selected(argv: list[str]) -> str | None:
+    """The command named on the command line (the first word), if it is a known one."""
+    for word in argv:
+        if word.startswith("-"):
+            continue
+        return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The ``creepgroan`` parser.
+
+    With ``argv`` naming a command, only that command's module is imported and
+    its full parser built; the other commands stay one-line entries. Without
+    ``argv`` (``None``), every command's parser is built.
+    """
     parser = _Parser(
         prog="creepgroan",
         description="Predict, diagnose and suppress creep groan of disk brakes.",
     )
-    parser.add_argument("--version", action="version", version=f"creepgroan {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for module in COMMANDS.values():
-        importlib.import_module(module).add_parser(sub)
+    chosen = None if argv is None else _selected(argv)
+    for name, module in COMMANDS.items():
+        if argv is None or name == chosen:
+            importlib.import_module(module).add_parser(sub)
+        elif chosen is None:
+            sub.add_parser(name, help=summary(name), add_help=False)
     return parser
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None):
-    prefix = "warning" if issubclass(category, SuspiciousParameterWarning) else category.__name__
-    print(f"{prefix}: {message}", file=sys.stderr)
+def _show_warning(message, category, filename, lineno, file=None, line=None, *, stray=None):
+    if category.__module__.startswith("creepgroan") or stray is None:
+        prefix = (
+            "warning" if issubclass(category, SuspiciousParameterWarning) else category.__name__
+        )
+        print(f"{prefix}: {message}", file=sys.stderr)
+    else:
+        # Third-party warnings (numpy, scipy, h5py ...) wait: folded into an error line,
+        # or shown after a successful run.
+        text = " ".join(str(message).split())
+        if f"{category.__name__}: {text}" not in stray:
+            stray.append(f"{category.__name__}: {text}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,18 +149,29 @@ def main(argv: list[str] | None = None) -> int:
         # The CLI shows the model warnings (e.g. mu_s < mu_d) as a line on stderr,
         # whatever the interpreter's warning filters say.
         warnings.simplefilter("always", SuspiciousParameterWarning)
-        warnings.showwarning = _show_warning
-        return _main(argv)
+        stray: list[str] = []
+        warnings.showwarning = functools.partial(_show_warning, stray=stray)
+        return _main(argv, stray)
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(argv: list[str] | None, stray: list[str] | None = None) -> int:
+    stray = [] if stray is None else stray
+    if argv is None:
+        argv = sys.argv[1:]
     try:
-        parser = build_parser()
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
-        return int(args.run(args) or 0)
+        code = int(args.run(args) or 0)
+        for text in stray:
+            print(text, file=sys.stderr)
+        return code
     except CreepgroanError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        extra = f" (while: {'; '.join(stray)})" if stray else ""
+        print(f"error: {exc}{extra}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("error: terminated (SIGTERM)", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
