@@ -10,19 +10,8 @@ import sys
 
 import numpy as np
 
-from creepgroan.cli._common import number
+from creepgroan.cli._common import integer, number
 from creepgroan.errors import ParameterError
-
-
-def integer(option: str, text: str, *, minimum: int | None = None) -> int:
-    """An integer option (``--seed 3``), at least ``minimum`` where given."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise ParameterError(option, f"expected an integer, got {text!r}") from None
-    if minimum is not None and value < minimum:
-        raise ParameterError(option, f"must be >= {minimum}, got {value}")
-    return value
 
 
 def workers(text: str | None, option: str = "--workers", default_all: bool = True) -> int | None:
@@ -111,40 +100,6 @@ def envelope(args, kind: str, speeds, loads):
     if p_hi > loads[-1] + eps:
         raise ParameterError("--envelope", "the operating envelope must lie inside the map grid")
     return env
-
-
-def check_outputs(args) -> None:
-    """``--out FILE.nc`` and ``--plot FILE.png`` writable, before any work."""
-    from creepgroan.cli.ramp import _check_plot_path
-    from creepgroan.io.netcdf import check_writable
-
-    if args.out:
-        check_writable(args.out, "--out")
-        if not args.out.lower().endswith(".nc"):
-            raise ParameterError("--out", f"expected a .nc file name, got {args.out!r}")
-    if args.plot:
-        _check_plot_path(args.plot)
-
-
-def write(args, ds, make_figure) -> None:
-    """PNG to a temporary file, NetCDF atomically, then the PNG renamed into place."""
-    from pathlib import Path
-
-    from creepgroan.cli.ramp import _render
-    from creepgroan.io.netcdf import write_netcdf
-
-    tmp_png = None
-    try:
-        if args.plot:
-            tmp_png = _render(make_figure(), Path(args.plot))
-        if args.out:
-            write_netcdf(ds, args.out)
-        if tmp_png is not None:
-            os.replace(tmp_png, args.plot)
-            tmp_png = None
-    finally:
-        if tmp_png is not None and os.path.exists(tmp_png):
-            os.unlink(tmp_png)
 
 
 @contextlib.contextmanager

@@ -71,7 +71,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from creepgroan.analysis.maps import MapOptions
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
     from creepgroan.countermeasures import studies
+    from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
     options = MEASURES[args.measure][1]
@@ -83,14 +85,19 @@ def run(args) -> int:
         (kind, loads), speeds = list(axes.items())[1], axes["speed"]
         lead = (a.envelope(args, kind, speeds, loads),)
         kwargs["options"] = MapOptions(exhaustive=args.exhaustive)
-    a.check_outputs(args)
-    model = resolve_model(args.model, args.set)
     study = getattr(studies, args.measure)
     long = args.measure == "dither" and args.amplitudes is None
-    with a.progress_meter(f"{args.measure}", long) as meter, a.located(options):
-        if meter is not None:
-            kwargs["progress"] = meter
-        result = study(model, *lead, **axes, **kwargs)
-    a.write(args, result.to_dataset(), result.plot)
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        with a.progress_meter(args.measure, long) as meter, a.located(options):
+            if meter is not None:
+                kwargs["progress"] = meter
+            result = study(model, *lead, **axes, **kwargs)
+        if out is not None:
+            write_netcdf(result.to_dataset(), out)
+        if plot is not None:
+            save_figure(result.plot(), plot)
     print(result.summary())
     return 0

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from creepgroan.errors import ParameterError
-from creepgroan.io.records import check_target, read_record, write_text_atomic
+from creepgroan.io.records import read_record
 
-# ``observe`` reads its records and checks its targets with the same functions.
-_check_target = check_target
+# ``observe`` reads its records with the same function.
 __all__ = ["add_parser", "read_record", "run"]
 
 
@@ -83,8 +83,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from creepgroan.cli._args import integer, workers
-    from creepgroan.cli._common import number
+    from creepgroan.cli._args import workers
+    from creepgroan.cli._common import PICTURES, TOML, Outputs, integer, number, save_figure
     from creepgroan.identify.bristle import METHODS, identify_bristle, parse_bounds, with_budget
     from creepgroan.io.presets import resolve_model
 
@@ -98,25 +98,25 @@ def run(args) -> int:
     if args.max_evaluations is not None:
         method = with_budget(method, integer("--max-evaluations", args.max_evaluations))
     bounds = parse_bounds(args.bound)
-    out = check_target(args.out, "--out", (".toml",))
-    plot = check_target(args.plot, "--plot", (".png", ".pdf", ".svg")) if args.plot else None
-    model = resolve_model(args.model, args.set)
-    data = read_record(args.data, channels=args.channels)
-    result = identify_bristle(
-        data,
-        model,
-        method=method,
-        seed=seed,
-        window=args.window,
-        bounds=bounds or None,
-        workers=workers(args.workers),
-        rtol=rtol,
-        progress=not args.no_progress,
-    )
-    text = result.model_text()
-    if plot is not None:
-        result.plot().savefig(plot, dpi=150)
-    write_text_atomic(out, text)
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, TOML)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        data = read_record(args.data, channels=args.channels)
+        result = identify_bristle(
+            data,
+            model,
+            method=method,
+            seed=seed,
+            window=args.window,
+            bounds=bounds or None,
+            workers=workers(args.workers),
+            rtol=rtol,
+            progress=not args.no_progress,
+        )
+        Path(out).write_text(result.model_text())
+        if plot is not None:
+            save_figure(result.plot(), plot)
     print(result.summary())
-    print(f"wrote {out}", file=sys.stderr)
+    print(f"wrote {args.out}", file=sys.stderr)
     return 0

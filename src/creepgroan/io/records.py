@@ -1,9 +1,7 @@
-"""Records and output files at the edges: a measured or simulated record from any supported
-file, an output path checked before a long run, a text file written atomically."""
+"""A record (measured or simulated) from any supported file, as the commands read it."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import xarray as xr
@@ -13,7 +11,7 @@ from creepgroan.io.measurements import read_measurement
 from creepgroan.io.netcdf import read_netcdf
 from creepgroan.signals.derivative import torsion_rate
 
-__all__ = ["check_target", "read_record", "write_text_atomic"]
+__all__ = ["read_record"]
 
 
 def read_record(path: str | Path, option: str = "DATA", channels: str | None = None) -> xr.Dataset:
@@ -45,30 +43,3 @@ def read_record(path: str | Path, option: str = "DATA", channels: str | None = N
     if "torsion_rate" not in ds and "torsion_angle" in ds:
         ds["torsion_rate"] = torsion_rate(ds)
     return ds
-
-
-def check_target(path: str | Path, option: str, suffixes: tuple[str, ...]) -> Path:
-    """``path`` as an output file: the right suffix, in an existing writable directory."""
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if target.suffix.lower() not in suffixes:
-        raise ParameterError(option, f"expected a file name ending in {' or '.join(suffixes)}")
-    if not parent.is_dir():
-        raise ParameterError(option, f"directory {str(parent)!r} does not exist")
-    if target.is_dir():
-        raise ParameterError(option, f"{str(path)!r} is a directory")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(option, f"directory {str(parent)!r} is not writable")
-    return target
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file beside it (no half-written file)."""
-    path = Path(path)
-    tmp = path.parent / f".{path.name}.{os.getpid()}.partial"
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise

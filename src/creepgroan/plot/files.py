@@ -1,0 +1,16 @@
+"""Writing pictures: one place where a figure is saved and released."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+
+def save_figure(fig, path: str, *, dpi: int = 150) -> None:
+    """Save a matplotlib figure to ``path``, the format from its suffix, then close it."""
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    try:
+        fig.savefig(path, dpi=dpi, format=fmt)
+    finally:
+        plt.close(fig)
