@@ -54,10 +54,10 @@ gallery: $(STAMP)
 # The API reference (HTML) from the docstrings, under out/api/; not part of `make test`.
 docs: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[docs]'
-	$(BIN)/pdoc --docformat numpy --output-directory out/api creepgroan creepgroan.errors \
-	    creepgroan.friction creepgroan.signals creepgroan.models creepgroan.solvers \
-	    creepgroan.simulation creepgroan.analysis creepgroan.identify \
-	    creepgroan.countermeasures creepgroan.io creepgroan.plot
+	$(BIN)/pdoc --docformat numpy --output-directory out/api $$($(BIN)/python -c \
+	    "import pkgutil, creepgroan; print(' '.join(['creepgroan'] + [m.name for m in \
+	    pkgutil.walk_packages(creepgroan.__path__, 'creepgroan.') if not any(p.startswith('_') \
+	    for p in m.name.split('.')[1:]) and not m.name.startswith('creepgroan.cli')]))")
 	@echo "API reference: out/api/index.html"
 
 clean:
