@@ -10,7 +10,7 @@ import xarray as xr
 
 from creepgroan.errors import ParameterError
 from creepgroan.io.measurements import read_measurement
-from creepgroan.io.netcdf import read_netcdf
+from creepgroan.io.netcdf import check_writable, read_netcdf
 from creepgroan.signals.derivative import torsion_rate
 
 __all__ = ["check_target", "read_record", "write_text_atomic"]
@@ -57,9 +57,7 @@ def check_target(path: str | Path, option: str, suffixes: tuple[str, ...]) -> Pa
         raise ParameterError(option, f"directory {str(parent)!r} does not exist")
     if target.is_dir():
         raise ParameterError(option, f"{str(path)!r} is a directory")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(option, f"directory {str(parent)!r} is not writable")
-    return target
+    return check_writable(target, option)  # tries to create a file: os.access trusts root
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
