@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from creepgroan._validate import instance, real, real_positive, tolerance
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
@@ -233,8 +234,6 @@ def simulate(
     xarray.Dataset
         See ``docs/dataset-schema.md``.
     """
-    from creepgroan._validate import instance, real, real_positive, tolerance
-
     instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
     duration = real_positive("duration", duration, " s")
     sample_rate = real_positive("sample_rate", sample_rate, " Hz")

@@ -36,6 +36,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq
 
+from creepgroan._validate import instance, optional_count, positive
 from creepgroan._version import __version__
 from creepgroan.analysis.limit_cycle import (
     REGION_FAILED,
@@ -722,8 +723,6 @@ def creep_groan_map(
         A worker process or the scheduler went away; finished tiles are kept in
         ``checkpoint_dir`` and ``resume=True`` continues from them.
     """
-    from creepgroan._validate import instance, optional_count, positive
-
     instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
     instance("grid", grid, MapGrid, "a MapGrid")
     options = options or MapOptions()

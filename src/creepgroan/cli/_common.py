@@ -292,10 +292,5 @@ def sigterm_as_interrupt():
 
 def save_figure(fig, path: str, *, dpi: int = 150) -> None:
     """Save a matplotlib figure to ``path`` (a reserved temporary), format from its suffix."""
-    import matplotlib.pyplot as plt
-
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    try:
-        fig.savefig(path, dpi=dpi, format=fmt)
-    finally:
-        plt.close(fig)
+    fig.savefig(path, dpi=dpi, format=fmt)

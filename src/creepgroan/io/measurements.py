@@ -57,6 +57,7 @@ from creepgroan.io.channels import (
     dumps_channel_map,
     load_channel_map,
 )
+from creepgroan.io.frf_files import check_uff_complete
 from creepgroan.io.netcdf import read_netcdf
 from creepgroan.io.units import convert
 
@@ -398,8 +399,6 @@ def _read_tdms(path: str) -> RawFile:
 
 def _uff_sets(path: str) -> list[dict]:
     import pyuff
-
-    from creepgroan.io.frf_files import check_uff_complete
 
     check_uff_complete(path, [])
     try:

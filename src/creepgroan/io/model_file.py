@@ -54,6 +54,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from creepgroan._validate import type_name
 from creepgroan.errors import ParameterError
 from creepgroan.friction import FRICTION_LAWS, FrictionLaw
 from creepgroan.io.suggest import did_you_mean as _did_you_mean
@@ -581,8 +582,6 @@ def load_model(
         value, each prefixed with the file name.
     """
     if not isinstance(source, (str, os.PathLike)):
-        from creepgroan._validate import type_name
-
         raise ParameterError(
             "source", f"expected the path of a TOML model file, got {type_name(source)}"
         )

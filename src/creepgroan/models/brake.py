@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from creepgroan._validate import positive
+from creepgroan._validate import positive, real_nonnegative
 from creepgroan.errors import ParameterError
 from creepgroan.friction import FrictionLaw
 from creepgroan.models.schedule import Schedule
@@ -132,8 +132,6 @@ class BrakeModel:
 
 def _level(name: str, value, unit: str):
     """An operating value of the API: None, a Schedule, or a finite number >= 0."""
-    from creepgroan._validate import real_nonnegative
-
     if value is None or isinstance(value, Schedule):
         return value
     return real_nonnegative(name, value, f" {unit}", f"a number [{unit}] or a Schedule")
