@@ -12,6 +12,7 @@ import contextlib
 import errno
 import io
 import os
+import re
 import signal
 import sys
 import warnings
@@ -383,6 +384,9 @@ def run_api_case(call) -> str:
 
 
 def _cell(text: str) -> str:
+    # the lists of commands and presets grow; the table shows where they go
+    text = re.sub(r"\(choose from [^)]*\)", "(choose from <the commands>)", text)
+    text = re.sub(r"\(available: [^;)]*", "(available: <the presets>", text)
     return text.replace("|", "\\|").replace("\n", " ")
 
 
@@ -479,8 +483,9 @@ def test_a_late_write_error_removes_every_output(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(plots, "save_simulation_plots", disk_full)
     monkeypatch.chdir(tmp_path)
     rc = main([*SIM.split(), "--out", "o.nc", "--plots", "pics"])
-    err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 2
+    text = capsys.readouterr().err
+    err = [ln for ln in text.splitlines() if ln.startswith("error:")]  # (a compile notice)
+    assert rc == 2 and "Traceback" not in text
     assert len(err) == 1 and err[0].startswith("error: --plots: cannot write 'pics'"), err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
