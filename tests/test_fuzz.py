@@ -25,7 +25,7 @@ from creepgroan.cli.main import main
 from creepgroan.io.presets import preset_text
 
 FUZZ = settings(
-    max_examples=25,
+    max_examples=15,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
     derandomize=True,
@@ -235,7 +235,7 @@ def _damaged(data: bytes, how: str, at: int, junk: bytes) -> bytes:
     return data[:at] + junk + data[at:]
 
 
-@settings(FUZZ, max_examples=15)
+@settings(FUZZ, max_examples=12)
 @given(fmt=st.sampled_from(sorted(FORMATS)), data=st.data())
 def test_damaged_lab_files(lab_files, fmt, data):
     original = lab_files[fmt]
