@@ -234,7 +234,6 @@ def simulate(
     xarray.Dataset
         See ``docs/dataset-schema.md``.
     """
-
     instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
     duration = real_positive("duration", duration, " s")
     sample_rate = real_positive("sample_rate", sample_rate, " Hz")

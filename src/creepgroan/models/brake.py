@@ -132,7 +132,6 @@ class BrakeModel:
 
 def _level(name: str, value, unit: str):
     """An operating value of the API: None, a Schedule, or a finite number >= 0."""
-
     if value is None or isinstance(value, Schedule):
         return value
     return real_nonnegative(name, value, f" {unit}", f"a number [{unit}] or a Schedule")
