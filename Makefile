@@ -27,7 +27,8 @@ demo: $(STAMP)
 	    --out out/idealized-brake.nc --plots out/idealized-brake
 	@echo "results under ./out/"
 
-# Test processes in parallel (pytest-xdist): "auto" is one per core.
+# Test processes in parallel (pytest-xdist): "auto" is one per core; whole files per
+# process, so that the module-scoped fixtures are computed once.
 PYTEST_WORKERS ?= auto
 
 test: $(STAMP)
@@ -35,7 +36,7 @@ test: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks examples
 	@# Compile the kernels once, one process per group, before the test processes need them.
 	$(BIN)/creepgroan warmup
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS)
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks examples

@@ -122,7 +122,7 @@ def initial_step(sf, si, t0, y0, f0, t_bound, rtol, atol):
     return min(100.0 * h0, h1, t_bound - t0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def dense_eval(kind, tau, t_old, h, y_old, y_new, q, out):
     """The last step's dense output of ``kind`` at ``tau`` into ``out`` (may extrapolate)."""
     x = (tau - t_old) / h

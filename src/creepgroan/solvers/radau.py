@@ -93,7 +93,7 @@ def _predict_factor(h_abs, h_abs_old, err, err_old):
     return min(1.0, multiplier) * err**-0.25
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _newton(
     sf, si, t, y, h, z, w, fz, ytmp, scale, tol, lu_r, piv_r, lu_c, piv_c, br, bc, dw,
     t_last, maxiter,
