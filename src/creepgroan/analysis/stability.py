@@ -3,7 +3,7 @@
 The equilibrium of every smooth model is steady sliding at ``v = r Omega0``
 (thesis Eq. 3.44, 5.25); its stability follows from the eigenvalues of the
 Jacobian there (Eq. 3.25, 3.45). The Jacobian is the analytic one of the
-compiled kernel (guide errata 8: never a transcription of the printed
+compiled kernel (errata 8: never a transcription of the printed
 matrices; it is tested against finite differences). The II/III boundary of
 the map of creep groan is where the largest real part crosses zero.
 """
@@ -13,11 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 from scipy.optimize import brentq
 
 from creepgroan.errors import ParameterError
-from creepgroan.models import BAR, BrakeModel
+from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.simulation import compile_model, initial_state
+from creepgroan.solvers.smooth import CompiledSystem
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,33 @@ class Stability:
     @property
     def stable(self) -> bool:
         return self.max_real_eigenvalue < 0.0
+
+    def summary(self) -> str:
+        """What ``creepgroan stability`` prints (:meth:`report`)."""
+        return self.report()
+
+    def to_dataset(self) -> xr.Dataset:
+        """The equilibrium by state and the eigenvalues (real and imaginary parts)."""
+        return xr.Dataset(
+            {
+                "equilibrium": ("state", np.asarray(self.equilibrium, dtype=float)),
+                "eigenvalue_real": ("mode", self.eigenvalues.real, {"units": "1/s"}),
+                "eigenvalue_imag": ("mode", self.eigenvalues.imag, {"units": "rad/s"}),
+            },
+            coords={"state": ("state", list(self.state_names))},
+            attrs={
+                "speed": float(self.speed),
+                "normal_force": float(self.normal_force),
+                "stable": int(self.stable),
+                "max_real_eigenvalue": self.max_real_eigenvalue,
+            },
+        )
+
+    def plot(self):
+        """The eigenvalues in the complex plane (matplotlib loaded on the call)."""
+        from creepgroan.plot.stability import plot_eigenvalues
+
+        return plot_eigenvalues(self)
 
     def report(self) -> str:
         """A readable multi-line account (what ``creepgroan stability`` prints)."""
@@ -133,18 +162,12 @@ def max_real_eigenvalues(mechanics, law, speed: float, normal_forces) -> np.ndar
     The batched path of the map: one compiled call for the Jacobians, one
     batched eigenvalue solve.
     """
-    from creepgroan.models import Schedule
-    from creepgroan.solvers import _system
-    from creepgroan.solvers.smooth import CompiledSystem
-
     forces = np.atleast_1d(np.asarray(normal_forces, dtype=float))
     states = equilibrium_states(mechanics, law, speed, forces)
     system = CompiledSystem.from_parts(
         mechanics, law, Schedule.constant(speed), Schedule.constant(float(forces[0]))
     )
-    n = states.shape[1]
-    jac = np.empty((forces.size, n, n))
-    _system.jacobians_at(*system.packed, np.full(forces.size, float(speed)), forces, states, jac)
+    jac = system.jacobians_at(np.full(forces.size, float(speed)), forces, states)
     return np.linalg.eigvals(jac).real.max(axis=1)
 
 
