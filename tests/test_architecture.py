@@ -53,6 +53,10 @@ CALL_TIME_MODULES = {
     "creepgroan/__init__.py",
     # numba's configuration, read only when the kernel cache is refreshed
     "creepgroan/solvers/__init__.py",
+    # the warm-up problems run the kernels whose faces call ensure_compiled (an import cycle)
+    "creepgroan/solvers/kernels.py",
+    # listing and printing presets builds no model (start-up of `creepgroan presets`)
+    "creepgroan/io/presets.py",
     # the switch method and the smooth integrator's face import each other
     "creepgroan/solvers/switch.py",
     # scipy.integrate only for the Prandtl-Tomlinson friction curve (every command loads friction)

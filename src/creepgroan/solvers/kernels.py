@@ -25,7 +25,10 @@ Groups:
 
 from __future__ import annotations
 
+import importlib
+import io
 import json
+import multiprocessing as mp
 import os
 import sys
 import time
@@ -68,8 +71,6 @@ def cache_dir() -> Path:
 
 
 def _dispatcher(spec: str):
-    import importlib
-
     module, name = spec.split(":")
     return getattr(importlib.import_module(module), name)
 
@@ -161,52 +162,80 @@ def ensure_compiled(groups: Iterable[str], stream=None) -> dict[str, float]:
 # ----------------------------------------------------------------------------------------
 
 
-def _bristle_model():
+def _system(law=None):
+    """A small 2-DOF system (the idealized brake rig; bristle law unless ``law``)."""
     from creepgroan.friction import Bristle
-    from creepgroan.models import BrakeModel, Operating, Pad, Shaft, TwoDof
+    from creepgroan.models import Pad, Schedule, Shaft, TwoDof
+    from creepgroan.solvers.smooth import CompiledSystem
 
-    return BrakeModel(
-        TwoDof(Shaft(0.2025, 1.036e4, 2.0, 0.15), Pad(0.3, 9.87e6, 3e3)),
-        Bristle(0.334, 0.325, 0.025, 1.0, 3.97e8, 3.84e5),
-        Operating(speed=0.2, normal_force=2520.0),
-    )
+    law = law or Bristle(0.334, 0.325, 0.025, 1.0, 3.97e8, 3.84e5)
+    mech = TwoDof(Shaft(0.2025, 1.036e4, 2.0, 0.15), Pad(0.3, 9.87e6, 3e3)).mechanics()
+    return CompiledSystem.from_parts(mech, law, Schedule.constant(0.2), Schedule.constant(2520.0))
+
+
+def _state(system):
+    import numpy as np
+
+    y0 = np.zeros(system.n_states)
+    y0[0] = 0.0121  # twisted a little, sliding at the motor speed
+    y0[2] = 0.2
+    return y0
 
 
 def _warm_radau() -> None:
-    from creepgroan.analysis.stability import stability
-    from creepgroan.simulation import simulate
+    import numpy as np
 
-    model = _bristle_model()
-    simulate(model, 2e-3, rtol=1e-6)
-    stability(model)
+    from creepgroan.solvers.smooth import integrate
+
+    system = _system()
+    y0 = _state(system)
+    times = np.linspace(0.0, 2e-3, 9)
+    seg = integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6)
+    integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6, stop_at_zero_velocity=True)
+    system.outputs(times[: seg.n_samples], seg.samples[: seg.n_samples])
+    system.jacobians_at(np.full(2, 0.2), np.full(2, 2520.0), seg.samples[:2])
+    system.rhs(0.0, y0)
+    system.jacobian(0.0, y0)
+    system.sliding_velocity(0.0, y0)
 
 
 def _warm_rodas() -> None:
-    from creepgroan.simulation import simulate
-    from creepgroan.solvers.smooth import Rodas4, Rodas5P
+    import numpy as np
 
-    model = _bristle_model()
+    from creepgroan.solvers.smooth import Rodas4, Rodas5P, integrate
+
+    system = _system()
+    times = np.linspace(0.0, 2e-3, 9)
     for solver in (Rodas4(), Rodas5P()):
-        simulate(model, 2e-3, rtol=1e-6, solver=solver)
+        integrate(system, _state(system), 0.0, 2e-3, times, rtol=1e-6, solver=solver)
 
 
 def _warm_cycles() -> None:
-    from creepgroan.analysis.limit_cycle import CycleSettings, find_stick_slip_cycle
+    import numpy as np
 
-    find_stick_slip_cycle(_bristle_model(), settings=CycleSettings(max_cycles=1, min_cycles=1))
+    from creepgroan.solvers.cycles import N_FIELDS, stick_slip_cycle
+
+    system = _system()
+    scales = system.typical_scales()
+    out = np.empty(N_FIELDS)
+    stick_slip_cycle(
+        *system.packed, _state(system), 0.015, 3e-4, 2e-3, 64, 1e-6, 1e-6 * scales, scales,
+        1e-4, 1, 1, out,
+    )  # fmt: skip
 
 
 def _warm_switch() -> None:
-    from creepgroan.friction import Coulomb
-    from creepgroan.models import BrakeModel, Operating, Pad, Shaft, TwoDof
-    from creepgroan.simulation import simulate
+    import numpy as np
 
-    model = BrakeModel(
-        TwoDof(Shaft(0.2025, 1.036e4, 2.0, 0.15), Pad(0.3, 9.87e6, 3e3)),
-        Coulomb(0.334, 0.325),
-        Operating(speed=0.2, normal_force=2520.0),
-    )
-    simulate(model, 5e-3)
+    from creepgroan.friction import Coulomb
+    from creepgroan.solvers.switch import solve_switch
+
+    system = _system(Coulomb(0.334, 0.325))
+    y0 = _state(system)
+    solve_switch(
+        system.mechanics, system.law, system.speed, system.normal_force, y0, False,
+        0.0, 5e-3, np.linspace(0.0, 5e-3, 11),
+    )  # fmt: skip
 
 
 WARM: dict[str, Callable[[], None]] = {
@@ -218,8 +247,6 @@ WARM: dict[str, Callable[[], None]] = {
 
 
 def _compile_in_process(groups: tuple[str, ...]) -> dict[str, float]:
-    import io
-
     return ensure_compiled(groups, stream=io.StringIO())
 
 
@@ -248,8 +275,6 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
         for chain in chains:
             measured.update(ensure_compiled(chain, stream=stream))
         return measured
-    import multiprocessing as mp
-
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futures = {pool.submit(_compile_in_process, chain): chain for chain in chains}
