@@ -50,6 +50,7 @@ from creepgroan.errors import CreepgroanError, DataWarning, ParameterError, Work
 from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
 from creepgroan.simulation import model_attributes
+from creepgroan.solvers.kernels import ensure_compiled
 from creepgroan.solvers.smooth import CompiledSystem
 
 LOAD_KINDS = ("pressure", "normal_force")
@@ -660,6 +661,8 @@ def _run_tiles(
             notify=notify,
         )
         return
+    # Compile (visibly, once) before the workers start, rather than in each of them.
+    ensure_compiled(("switch",) if model.friction.set_valued else ("cycles",))
     if workers <= 1 or len(todo) == 1:
         for t in todo:
             on_result(compute_tile(model, grid, options, t))
