@@ -56,8 +56,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
 }
 #: Groups another one builds on (compiled first, in the same process).
 NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau",)}
-#: Compile seconds of each group on a 2-core machine, until this machine has measured its own.
-DEFAULT_SECONDS: dict[str, float] = {"radau": 45.0, "rodas": 30.0, "cycles": 25.0, "switch": 10.0}
+#: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
+#: the estimate until this machine has measured its own.
+DEFAULT_SECONDS: dict[str, float] = {"radau": 65.0, "rodas": 40.0, "cycles": 20.0, "switch": 25.0}
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
 _checked: set[str] = set()
