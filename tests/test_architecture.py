@@ -63,10 +63,6 @@ CALL_TIME_MODULES = {
     "creepgroan/friction/tomlinson.py",
     # the process pool and the dask cluster of the maps, loaded when a map runs in parallel
     "creepgroan/analysis/maps.py",
-    # listing presets (`creepgroan presets`, a start-up budget) needs no model layers
-    "creepgroan/io/presets.py",
-    # the kernel warm-up runs small problems through the layers above when it compiles
-    "creepgroan/solvers/kernels.py",
 }
 
 HEAVY = ("matplotlib", "dask", "distributed", "pyuff", "nptdms", "h5py")
