@@ -27,7 +27,8 @@ demo: $(STAMP)
 	    --out out/idealized-brake.nc --plots out/idealized-brake
 	@echo "results under ./out/"
 
-# Test processes in parallel (pytest-xdist): "auto" is one per core.
+# Test processes in parallel (pytest-xdist): "auto" is one per core; whole files per
+# process, so that the module-scoped fixtures are computed once.
 PYTEST_WORKERS ?= auto
 
 test: $(STAMP)
@@ -36,7 +37,7 @@ test: $(STAMP)
 	$(BIN)/lint-imports
 	@# Compile the kernels once, one process per group, before the test processes need them.
 	$(BIN)/creepgroan warmup
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS)
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks examples
@@ -54,10 +55,10 @@ gallery: $(STAMP)
 # The API reference (HTML) from the docstrings, under out/api/; not part of `make test`.
 docs: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[docs]'
-	$(BIN)/pdoc --docformat numpy --output-directory out/api creepgroan creepgroan.errors \
-	    creepgroan.friction creepgroan.signals creepgroan.models creepgroan.solvers \
-	    creepgroan.simulation creepgroan.analysis creepgroan.identify \
-	    creepgroan.countermeasures creepgroan.io creepgroan.plot
+	$(BIN)/pdoc --docformat numpy --output-directory out/api $$($(BIN)/python -c \
+	    "import pkgutil, creepgroan; print(' '.join(['creepgroan'] + [m.name for m in \
+	    pkgutil.walk_packages(creepgroan.__path__, 'creepgroan.') if not any(p.startswith('_') \
+	    for p in m.name.split('.')[1:]) and not m.name.startswith('creepgroan.cli')]))")
 	@echo "API reference: out/api/index.html"
 
 clean:

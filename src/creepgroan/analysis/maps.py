@@ -36,6 +36,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq
 
+from creepgroan._validate import instance, optional_count, positive
 from creepgroan._version import __version__
 from creepgroan.analysis.limit_cycle import (
     REGION_FAILED,
@@ -50,6 +51,7 @@ from creepgroan.errors import CreepgroanError, DataWarning, ParameterError, Work
 from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
 from creepgroan.simulation import model_attributes
+from creepgroan.solvers.kernels import ensure_compiled
 from creepgroan.solvers.smooth import CompiledSystem
 
 LOAD_KINDS = ("pressure", "normal_force")
@@ -660,6 +662,8 @@ def _run_tiles(
             notify=notify,
         )
         return
+    # Compile (visibly, once) before the workers start, rather than in each of them.
+    ensure_compiled(("switch",) if model.friction.set_valued else ("cycles",))
     if workers <= 1 or len(todo) == 1:
         for t in todo:
             on_result(compute_tile(model, grid, options, t))
@@ -722,8 +726,6 @@ def creep_groan_map(
         A worker process or the scheduler went away; finished tiles are kept in
         ``checkpoint_dir`` and ``resume=True`` continues from them.
     """
-    from creepgroan._validate import instance, optional_count, positive
-
     instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
     instance("grid", grid, MapGrid, "a MapGrid")
     options = options or MapOptions()
