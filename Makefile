@@ -25,6 +25,8 @@ demo: $(STAMP)
 	$(BIN)/creepgroan warmup
 	$(BIN)/creepgroan simulate idealized-brake --speed 0.2 --pressure 9 --duration 2 \
 	    --out out/idealized-brake.nc --plots out/idealized-brake
+	$(BIN)/creepgroan map idealized-brake --speed 0.05:1.0:60 --pressure 0:12:60 \
+	    --out out/map.nc --plot out/map.png
 	@echo "results under ./out/"
 
 # Test processes in parallel (pytest-xdist): "auto" is one per core; whole files per
