@@ -6,7 +6,6 @@ Registered in ``creepgroan.cli.main.COMMANDS`` as ``"calibrate": "creepgroan.cli
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -83,6 +82,7 @@ def _bounds(items) -> dict:
 
 
 def run(args) -> int:
+    from creepgroan.cli._common import PICTURES, TOML, Outputs, save_figure
     from creepgroan.errors import ParameterError
     from creepgroan.identify.calibration import calibrate
     from creepgroan.io.calibration_points import (
@@ -91,55 +91,44 @@ def run(args) -> int:
     )
     from creepgroan.io.presets import resolve_model
 
-    if args.out and Path(args.out).suffix.lower() != ".toml":
-        raise ParameterError("--out", f"expected a .toml model file, got {args.out!r}")
-    if args.plot and Path(args.plot).suffix.lower() != ".png":
-        raise ParameterError("--plot", f"expected a .png file, got {args.plot!r}")
-    for path in (args.out, args.plot):
-        if path and not Path(path).resolve().parent.is_dir():
-            raise ParameterError(path, "the folder does not exist")
     seed = None
     if args.seed is not None:
         try:
             seed = int(args.seed)
         except ValueError:
             raise ParameterError("--seed", f"expected an integer, got {args.seed!r}") from None
-    model = resolve_model(args.model, args.set)
-    if args.points is None and not args.from_ramps:
-        raise ParameterError("POINTS", "give a CSV of critical points or --from-ramps REC ...")
-    points = read_calibration_points(args.points) if args.points else []
-    if args.from_ramps:
-        points += points_from_ramps(args.from_ramps, model, args.channels)
-    free = None
-    if args.free is not None:
-        free = [k.strip() for k in args.free.split(",") if k.strip()]
-        if not free:
-            raise ParameterError("--free", "expected KEY,KEY,...")
-    bounds = _bounds(args.bounds)
-    result = calibrate(
-        model,
-        points,
-        free,
-        bounds=bounds,
-        method=args.method,
-        seed=seed,
-        leave_one_out=not args.no_loo,
-        progress=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
-    )
-    print(result.summary())
-    tmp = None
-    try:
-        if args.plot:
-            from creepgroan.plot.calibration import save_calibration_plot
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, TOML)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        if args.points is None and not args.from_ramps:
+            raise ParameterError("POINTS", "give a CSV of critical points or --from-ramps REC ...")
+        points = read_calibration_points(args.points) if args.points else []
+        if args.from_ramps:
+            points += points_from_ramps(args.from_ramps, model, args.channels)
+        free = None
+        if args.free is not None:
+            free = [k.strip() for k in args.free.split(",") if k.strip()]
+            if not free:
+                raise ParameterError("--free", "expected KEY,KEY,...")
+        bounds = _bounds(args.bounds)
+        result = calibrate(
+            model,
+            points,
+            free,
+            bounds=bounds,
+            method=args.method,
+            seed=seed,
+            leave_one_out=not args.no_loo,
+            progress=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
+        )
+        print(result.summary())
+        if plot is not None:
+            from creepgroan.plot.calibration import plot_calibration
 
-            save_calibration_plot(result, args.plot)
-        if args.out:
-            tmp = f"{args.out}.{os.getpid()}.tmp"
-            Path(tmp).write_text(result.to_toml(), encoding="utf-8")
-            os.replace(tmp, args.out)
-            tmp = None
-            print(f"wrote {args.out}")
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
+            save_figure(plot_calibration(result, result.boundary_curves()), plot)
+        if out is not None:
+            Path(out).write_text(result.to_toml(), encoding="utf-8")
+    if args.out:
+        print(f"wrote {args.out}")
     return 0
