@@ -34,7 +34,7 @@ def plot_map(ds: xr.Dataset, *, title: str | None = None, ax=None) -> Figure:
     speed = ds["speed"].values
     loads = ds[load].values
     if ax is None:
-        fig = Figure(figsize=(7.0, 5.0), layout="constrained")
+        fig = Figure(figsize=(9.0, 5.0), layout="constrained")
         ax = fig.add_subplot()
     else:
         fig = ax.figure
@@ -53,7 +53,11 @@ def plot_map(ds: xr.Dataset, *, title: str | None = None, ax=None) -> Figure:
         for k in present
     ]
     lines, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=handles + lines, loc="upper right", fontsize=8, framealpha=0.9)
+    # Beside the axes: inside, any corner can cover a region of some map.
+    ax.legend(
+        handles=handles + lines, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+        borderaxespad=0.0,
+    )  # fmt: skip
     unit = ds[load].attrs.get("units", "")
     ax.set_xlabel(r"motor speed $\Omega_0$ [rad/s]")
     ax.set_ylabel(f"{'brake pressure' if load == 'pressure' else 'normal force'} [{unit}]")
