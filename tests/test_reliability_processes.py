@@ -154,12 +154,9 @@ def _dask(tmp_path: Path, *args: str) -> subprocess.Popen:
     )
 
 
-def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
-    tmp_path, reference, monkeypatch
-):
-    pytest.importorskip("distributed")
-    info = tmp_path / "scheduler.json"
-    scheduler = _dask(
+def _start_scheduler(tmp_path, info):
+    """A dask scheduler process on 127.0.0.1 that writes its address to ``info``."""
+    return _dask(
         tmp_path,
         "distributed.cli.dask_scheduler",
         "--host",
@@ -170,13 +167,26 @@ def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
         "--scheduler-file",
         str(info),
     )
+
+
+def _scheduler_address(info) -> str:
+    """The address the scheduler wrote to ``info`` (waits for the file)."""
+    deadline = time.monotonic() + PATIENCE
+    while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.2)
+    return json.loads(info.read_text())["address"]
+
+
+def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
+    tmp_path, reference, monkeypatch
+):
+    pytest.importorskip("distributed")
+    info = tmp_path / "scheduler.json"
+    scheduler = _start_scheduler(tmp_path, info)
     worker = None
     try:
-        deadline = time.monotonic() + PATIENCE
-        while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        time.sleep(0.2)
-        address = json.loads(info.read_text())["address"]
+        address = _scheduler_address(info)
         worker = _dask(
             tmp_path,
             "distributed.cli.dask_worker",
@@ -213,23 +223,9 @@ def test_no_worker_on_the_scheduler_gives_up_after_the_cluster_timeout(
 ):
     pytest.importorskip("distributed")
     info = tmp_path / "scheduler.json"
-    scheduler = _dask(
-        tmp_path,
-        "distributed.cli.dask_scheduler",
-        "--host",
-        "127.0.0.1",
-        "--port",
-        "0",
-        "--no-dashboard",
-        "--scheduler-file",
-        str(info),
-    )
+    scheduler = _start_scheduler(tmp_path, info)
     try:
-        deadline = time.monotonic() + PATIENCE
-        while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        time.sleep(0.2)
-        address = json.loads(info.read_text())["address"]
+        address = _scheduler_address(info)
         monkeypatch.chdir(tmp_path)
         started = time.monotonic()
         rc = main(["map", MODEL, *GRID, "--out", "m.nc", "--scheduler", address,

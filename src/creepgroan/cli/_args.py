@@ -29,17 +29,19 @@ def numbers(option: str, text: str, **kw) -> list[float]:
     return [number(option, t.strip(), **kw) for t in parts]
 
 
-def pair(option: str, text: str | None) -> tuple[float, float] | None:
-    """``A:B`` with ``0 <= A < B``, or None."""
+def pair(
+    option: str, text: str | None, *, form: str = "A:B", order: str = "A < B"
+) -> tuple[float, float] | None:
+    """``A:B`` with ``0 <= A < B``, or None; ``form`` and ``order`` word the errors."""
     if text is None:
         return None
     parts = text.split(":")
     if len(parts) != 2:
-        raise ParameterError(option, f"expected A:B, got {text!r}")
+        raise ParameterError(option, f"expected {form}, got {text!r}")
     a = number(option, parts[0], nonnegative=True)
     b = number(option, parts[1], nonnegative=True)
     if not b > a:
-        raise ParameterError(option, f"needs A < B, got {text!r}")
+        raise ParameterError(option, f"needs {order}, got {text!r}")
     return a, b
 
 

@@ -11,6 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from creepgroan.cli._args import pair
 from creepgroan.cli._common import number
 
 
@@ -76,19 +77,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _range(option: str, text: str) -> tuple[float, float]:
-    from creepgroan.errors import ParameterError
-
-    parts = text.split(":")
-    if len(parts) != 2:
-        raise ParameterError(option, f"expected a ramp A:B (low:high), got {text!r}")
-    a = number(option, parts[0], nonnegative=True)
-    b = number(option, parts[1], nonnegative=True)
-    if not b > a:
-        raise ParameterError(option, f"needs A < B (the ramp goes A -> B -> A), got {text!r}")
-    return a, b
-
-
 def _check_plot_path(path: str) -> Path:
     """Fail early if ``path`` is not a writable picture file name (.png, .pdf, .svg)."""
     from creepgroan.cli.detect import check_plot_path
@@ -110,7 +98,9 @@ def run(args) -> int:
         quantity, option, text = "speed", "--speed", args.speed
     else:
         quantity, option, text = "normal_force", "--normal-force", args.normal_force
-    low, high = _range(option, text)
+    low, high = pair(
+        option, text, form="a ramp A:B (low:high)", order="A < B (the ramp goes A -> B -> A)"
+    )
     if quantity == "speed" and low <= 0:
         raise ParameterError("--speed", f"the ramp needs A > 0 rad/s, got {text!r}")
     ramp_time = number("--ramp-time", args.ramp_time, positive=True)
