@@ -37,6 +37,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -65,12 +66,27 @@ ROSENBROCK = (Rodas4(), Rodas5P())
 CLI = [sys.executable, "-m", "creepgroan.cli.main"]
 
 
-def _timed(cmd: list[str], cache: str) -> tuple[float, str]:
-    """Wall time of one fresh process with ``NUMBA_CACHE_DIR=cache``, and its stderr."""
+_CPU: dict[str, float] = {}  # CPU seconds (user + system) of the timed processes, by name
+
+
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _timed(cmd: list[str], cache: str, name: str = "") -> tuple[float, str]:
+    """Wall time of one fresh process with ``NUMBA_CACHE_DIR=cache``, and its stderr.
+
+    Its CPU seconds (with its own children, e.g. the warm-up's processes) go to ``_CPU[name]``:
+    a loaded machine stretches the wall time much more than the CPU time.
+    """
     env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    c0 = _children_cpu()
     t0 = time.perf_counter()
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
-    return time.perf_counter() - t0, res.stderr
+    wall = time.perf_counter() - t0
+    _CPU[name] = _children_cpu() - c0
+    return wall, res.stderr
 
 
 def cold_times() -> dict:
@@ -78,18 +94,18 @@ def cold_times() -> dict:
     out = {}
     with tempfile.TemporaryDirectory(prefix="numba-cache-") as tmp:
         cache = os.path.join(tmp, "warmup")
-        out["warmup"], _ = _timed([*CLI, "warmup"], cache)
+        out["warmup"], _ = _timed([*CLI, "warmup"], cache, "warmup")
         with open(os.path.join(cache, "creepgroan-compile-seconds.json")) as fh:
             out["groups"] = json.load(fh)
         cache = os.path.join(tmp, "first-use")
         nc = os.path.join(tmp, "x.nc")
         sim = [*CLI, "simulate", "idealized-brake", "--speed", "0.2", "--pressure", "9"]
         sim += ["--duration", "2"]
-        out["simulate"], err = _timed(sim, cache)
+        out["simulate"], err = _timed(sim, cache, "simulate")
         out["notice"] = "compiling solver kernels" in err
         cmd = [*CLI, "map", "idealized-brake", "--speed", "0.05:1:60", "--pressure", "0:12:60"]
-        out["map"], _ = _timed(cmd, cache)
-        out["simulate_warm"], err = _timed([*sim, "--out", nc], cache)
+        out["map"], _ = _timed(cmd, cache, "map")
+        out["simulate_warm"], err = _timed([*sim, "--out", nc], cache, "simulate_warm")
         out["notice_warm"] = "compiling solver kernels" in err
     return out
 

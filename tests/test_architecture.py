@@ -43,6 +43,8 @@ CALL_TIME = (
     "pint",
     "cma",
     "tqdm",
+    # only for a spectrum window other than Hann or boxcar (seconds of import otherwise)
+    "scipy.signal",
 )
 
 #: Modules whose function-level imports are deliberate (start-up, cycle breaking), with why.

@@ -60,6 +60,27 @@ def test_light_commands_do_not_import_the_numerical_stack(argv):
     assert _imported_after(code, heavy) == []
 
 
+def test_simulate_path_builds_and_writes_a_dataset_without_probing_libraries(tmp_path):
+    """What a warm `simulate --out` imports beyond its kernels: no scipy.signal (the summary's
+    spectrum is numpy), and xarray does not import dask, distributed or pint to ask whether an
+    array is theirs, nor to find a dask scheduler when writing (none of them is loaded)."""
+    out = tmp_path / "x.nc"
+    code = (
+        "import numpy as np\n"
+        "import creepgroan.simulation, creepgroan.signals.stickslip\n"
+        "from creepgroan.io.netcdf import read_netcdf, write_netcdf\n"
+        "from creepgroan.signals.spectrum import dominant_frequency\n"
+        "t = np.arange(4000) / 2000.0\n"
+        "x = np.sin(2 * np.pi * 36.25 * t)\n"
+        "assert abs(dominant_frequency(x, 2000.0) - 36.25) < 0.02\n"
+        "ds = creepgroan.simulation.xr.Dataset({'a': ('time', x, {'units': 'rad'})},"
+        " coords={'time': t})\n"
+        f"write_netcdf(ds, {str(out)!r})\n"
+        f"assert read_netcdf({str(out)!r}).identical(ds)"
+    )
+    assert _imported_after(code, ("scipy.signal", "dask", "distributed", "pint")) == []
+
+
 def test_import_creepgroan_is_light():
     assert _imported_after("import creepgroan", (*HEAVY, "scipy", "pyuff", "nptdms")) == []
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
 from creepgroan._validate import instance, real, real_positive, tolerance
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
 from creepgroan.errors import ParameterError
 
 ENGINE = "h5netcdf"

@@ -7,7 +7,13 @@ log-magnitude, which also recovers the height of peaks that fall between bins. B
 transform is zero-padded fourfold, which keeps the interpolation error of a Hann-windowed
 sinusoid below 0.01 % in amplitude and 0.001 bins in frequency.
 
-This module is part of the numerical core: it never imports matplotlib.
+This module is part of the numerical core: it never imports matplotlib. It does not import
+``scipy.signal`` either, unless a window other than Hann or boxcar is asked for: importing
+that package takes seconds on its own (it loads ``scipy.stats``), which ``creepgroan simulate``
+would pay for its summary line's dominant frequency. The periodic Hann window, the linear
+detrend (a least-squares line) and the peak search (local maxima, their distance and
+prominence, with the definitions of :func:`scipy.signal.find_peaks`) are therefore written
+here with numpy.
 """
 
 from __future__ import annotations
@@ -15,8 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.fft
-import scipy.signal
 
 from creepgroan._validate import positive
 from creepgroan.errors import ParameterError
@@ -38,9 +42,18 @@ def _as_signal(where: str, signal) -> np.ndarray:
     return x
 
 
+def _remove_line(x: np.ndarray) -> np.ndarray:
+    """``x`` minus its least-squares straight line (the design of ``scipy.signal.detrend``)."""
+    n = x.size
+    a = np.ones((n, 2))
+    a[:, 0] = np.arange(1, n + 1, dtype=float) / n
+    coef = np.linalg.lstsq(a, x, rcond=None)[0]
+    return x - a @ coef
+
+
 def _detrend(x: np.ndarray, detrend: bool | str) -> np.ndarray:
     if detrend is True or detrend == "linear":
-        return scipy.signal.detrend(x, type="linear") if x.size > 1 else x - x.mean()
+        return _remove_line(x) if x.size > 1 else x - x.mean()
     if detrend == "constant":
         return x - x.mean()
     if detrend is False or detrend is None:
@@ -96,19 +109,53 @@ def amplitude_spectrum(
         raise ParameterError("signal", f"needs at least 2 samples, got {n}")
     if int(pad) != pad or pad < 1:
         raise ParameterError("pad", f"must be an integer >= 1, got {pad!r}")
-    try:
-        w = scipy.signal.get_window(window, n, fftbins=True)
-    except (ValueError, TypeError) as exc:
-        raise ParameterError("window", f"unknown window {window!r}: {exc}") from None
+    w = _window(window, n)
     x = _detrend(x, detrend)
-    nfft = scipy.fft.next_fast_len(int(pad) * n, real=True)
-    spec = np.abs(scipy.fft.rfft(x * w, nfft))
+    nfft = _next_fast_len(int(pad) * n)
+    spec = np.abs(np.fft.rfft(x * w, nfft))
     amp = spec * (2.0 / w.sum())
     amp[0] *= 0.5
     if nfft % 2 == 0:
         amp[-1] *= 0.5
-    freq = scipy.fft.rfftfreq(nfft, d=1.0 / fs)
+    freq = np.fft.rfftfreq(nfft, d=1.0 / fs)
     return freq, amp
+
+
+def _window(window, n: int) -> np.ndarray:
+    """The periodic (DFT-even) window of ``n`` samples, as ``scipy.signal.get_window`` gives it."""
+    if window == "hann":
+        # general cosine window [0.5, 0.5] on n + 1 points, the last one dropped
+        fac = np.linspace(-np.pi, np.pi, n + 1)
+        w = np.zeros(n + 1)
+        for k, coefficient in enumerate((0.5, 0.5)):
+            w += coefficient * np.cos(k * fac)
+        return w[:-1]
+    if window == "boxcar":
+        return np.ones(n)
+    import scipy.signal
+
+    try:
+        return scipy.signal.get_window(window, n, fftbins=True)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError("window", f"unknown window {window!r}: {exc}") from None
+
+
+def _next_fast_len(target: int) -> int:
+    """The smallest ``n >= target`` with no prime factor above 5 (a fast real FFT length)."""
+    if target <= 6:
+        return target
+    best = 1 << (target - 1).bit_length()  # a power of two always qualifies
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            n = p35
+            while n < target:
+                n *= 2
+            best = min(best, n)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 
 def _refine(amp: np.ndarray, i: int) -> tuple[float, float]:
@@ -127,6 +174,87 @@ def _refine(amp: np.ndarray, i: int) -> tuple[float, float]:
         p = 0.5 * (a - c) / den
         return p, float(b - 0.25 * (a - c) * p)
     return 0.0, float(b)
+
+
+def _local_maxima(a: np.ndarray) -> np.ndarray:
+    """Indices of the local maxima: a rise, a top (the middle of a flat one), a fall."""
+    d = np.sign(np.diff(a))
+    nz = np.flatnonzero(d)
+    top = (d[nz[:-1]] > 0) & (d[nz[1:]] < 0)
+    left = nz[:-1][top] + 1
+    right = nz[1:][top]
+    return (left + right) // 2
+
+
+def _nearest_higher(a: np.ndarray, p: int, step: int) -> int:
+    """Index of the nearest sample above ``a[p]`` in direction ``step`` (-1 or n if none).
+
+    Searched in windows growing eightfold, so that a peak next to a higher one costs little.
+    """
+    level = a[p]
+    width = 64
+    edge = p
+    while True:
+        if step > 0:
+            lo, hi = edge + 1, min(a.size, p + 1 + width)
+            hit = np.flatnonzero(a[lo:hi] > level)
+            if hit.size:
+                return lo + int(hit[0])
+            if hi >= a.size:
+                return a.size
+            edge = hi - 1
+        else:
+            lo, hi = max(0, p - width), edge
+            hit = np.flatnonzero(a[lo:hi] > level)
+            if hit.size:
+                return lo + int(hit[-1])
+            if lo == 0:
+                return -1
+            edge = lo
+        width *= 8
+
+
+def _prominence(a: np.ndarray, p: int) -> float:
+    left = a[_nearest_higher(a, p, -1) + 1 : p + 1].min()
+    right = a[p : _nearest_higher(a, p, 1)].min()
+    return float(a[p] - max(left, right))
+
+
+def _far_enough(a: np.ndarray, peaks: np.ndarray, distance: int) -> np.ndarray:
+    """Which maxima survive the distance rule of :func:`scipy.signal.find_peaks`.
+
+    Highest first (in the order of ``np.argsort``, as there), each surviving maximum drops
+    the others closer than ``distance`` samples.
+    """
+    keep = np.ones(peaks.size, dtype=bool)
+    for j in np.argsort(a[peaks])[::-1]:
+        if keep[j]:
+            lo = np.searchsorted(peaks, peaks[j] - distance, side="right")
+            hi = np.searchsorted(peaks, peaks[j] + distance, side="left")
+            keep[lo:hi] = False
+            keep[j] = True
+    return keep
+
+
+def _largest_peaks(a: np.ndarray, n: int, min_prominence: float, distance: int) -> np.ndarray:
+    """The ``n`` highest local maxima with at least ``min_prominence``, highest first.
+
+    With ``distance`` > 0, a maximum closer than ``distance`` samples to a higher one that
+    survived this rule is dropped first (whatever the prominence of either), as
+    :func:`scipy.signal.find_peaks` does. Prominences are computed for the candidates
+    only, highest first, until ``n`` are found: a spectrum has many small maxima.
+    """
+    peaks = _local_maxima(a)
+    if distance > 0:
+        peaks = peaks[_far_enough(a, peaks, distance)]
+    found: list[int] = []
+    for j in np.argsort(a[peaks], kind="stable")[::-1]:  # ties: the later peak first
+        if len(found) >= n:
+            break
+        p = int(peaks[j])
+        if _prominence(a, p) >= min_prominence:
+            found.append(p)
+    return np.array(found, dtype=np.int64)
 
 
 def find_peaks(
@@ -152,8 +280,10 @@ def find_peaks(
     n : int, default 5
         Maximum number of peaks returned.
     min_prominence : float, optional
-        Minimum prominence of a peak [u] (see :func:`scipy.signal.find_peaks`). Default: 5 %
-        of the largest amplitude, which rejects the side lobes of a Hann window (-31 dB).
+        Minimum prominence of a peak [u]: its height above the higher of the two lowest points
+        between it and the nearest higher sample on either side (or the end), the definition
+        of :func:`scipy.signal.find_peaks`. Default: 5 % of the largest amplitude, which
+        rejects the side lobes of a Hann window (-31 dB).
     min_separation : float, optional
         Minimum distance between two reported peaks [Hz]; the smaller one is dropped.
 
@@ -179,16 +309,15 @@ def find_peaks(
     df = (f[-1] - f[0]) / (f.size - 1)
     if min_prominence is None:
         min_prominence = 0.05 * float(np.nanmax(a))
-    distance = None
+    distance = 0
     if min_separation is not None and min_separation > 0.0:
-        distance = max(1.0, min_separation / df)
-    idx, _ = scipy.signal.find_peaks(a, prominence=min_prominence, distance=distance)
+        distance = math.ceil(max(1.0, min_separation / df))
+    idx = _largest_peaks(a, int(n), float(min_prominence), distance)
     if idx.size == 0:
         return empty
-    order = np.argsort(a[idx], kind="stable")[::-1][: int(n)]
-    peak_f = np.empty(order.size)
-    peak_a = np.empty(order.size)
-    for j, i in enumerate(idx[order]):
+    peak_f = np.empty(idx.size)
+    peak_a = np.empty(idx.size)
+    for j, i in enumerate(idx):
         p, height = _refine(a, int(i))
         peak_f[j] = f[i] + p * df
         peak_a[j] = height

@@ -240,8 +240,48 @@ def locate_event(
 
 
 @njit(cache=True, error_model="numpy")
-def pack_stats(stats, steps, rejected, nfev, njev, nlu, t, last_step, event):
-    """``stats = [steps, rejected, nfev, njev, nlu, t_end, last_step, event]``."""
+def after_step(
+    kind, t_old, t_new, y_old, y_end, y, q, sf, si, event_direction, event_level, v_old, ytmp,
+    sample_t, k_sample, samples_out, breaks, ib, t_bound, t1, steps, max_steps,
+):  # fmt: skip
+    """What follows an accepted step from ``t_old`` to ``t_new`` (``y`` holds its end state).
+
+    With an event armed (``event_direction != 0``), a crossing of the level in the step is
+    located on the dense output: ``y`` and the returned time become the event's. Then the
+    output rows up to that time are sampled; without an event, the next schedule knot is
+    taken when the step ended on one, and the step budget is checked.
+
+    Returns ``(t, v_old, event, k_sample, ib, t_bound, status)``: the time reached, the
+    sliding velocity minus the level there (for the next step), 1.0 if an event ended the
+    step, the next output row, the knot index and bound, and 3 if the step budget is spent
+    before ``t1`` (else 0).
+    """
+    t = t_new
+    h = t_new - t_old
+    event = 0.0
+    status = 0
+    if event_direction != 0:
+        v_new = sliding_velocity(t, y, sf, si) - event_level
+        if crossed(event_direction, v_old, v_new):
+            t = locate_event(
+                kind, t_old, t, v_old, v_new, h, y_old, y_end, q, sf, si, event_level, ytmp, y
+            )
+            event = 1.0
+        v_old = v_new
+    k_sample = sample_dense(kind, t, t_old, h, y_old, y_end, q, sample_t, k_sample, samples_out)
+    if event == 0.0:
+        if t >= t_bound and t < t1:
+            ib, t_bound = next_knot(breaks, ib, t1)
+        if steps >= max_steps and t < t1:
+            status = 3
+    return t, v_old, event, k_sample, ib, t_bound, status
+
+
+@njit(cache=True, error_model="numpy")
+def pack_stats(stats, y, y_out, steps, rejected, nfev, njev, nlu, t, last_step, event):
+    """``y_out = y`` and ``stats = [steps, rejected, nfev, njev, nlu, t_end, last_step, event]``."""
+    for j in range(y.shape[0]):
+        y_out[j] = y[j]
     stats[0] = steps
     stats[1] = rejected
     stats[2] = nfev

@@ -41,7 +41,12 @@ A zero amplitude skips its term, so a system without excitation evaluates exactl
 state: the Jacobian keeps its form, evaluated at the modulated ``N`` and ``v``.
 
 All functions are allocation-free over caller-provided arrays, except the
-Jacobian's small scratch.
+Jacobian's small scratch. The small helpers (schedules, Stribeck curve, inputs, sliding
+velocity, friction rates) are ordinary compiled functions: Numba-level inlining
+(``inline="always"``) would type and lower their bodies again at every call site, a large
+share of the kernels' compile time, and LLVM inlines them anyway where that pays (the
+measurements are in ``docs/solvers.md``). Only :data:`rhs_inline` is inlined at the Numba
+level, into the integrators' stage loops.
 """
 
 from __future__ import annotations
@@ -111,7 +116,7 @@ def unpack_schedules(sf, si):
     return st, sv, ft, fv
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def schedule_value(t, sf, off_t, off_v, n):
     """Value and slope of a piecewise-linear schedule held constant outside its knots."""
     if n == 1 or t <= sf[off_t]:
@@ -131,7 +136,7 @@ def schedule_value(t, sf, off_t, off_v, n):
     return sf[off_v + lo] + slope * (t - t0), slope
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
     """``mu(|v|)`` and its derivative with respect to ``|v|``."""
     u = v_abs / v_s
@@ -145,7 +150,7 @@ def stribeck(v_abs, mu_s, mu_d, v_s, alpha):
     return mu, dmu
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def inputs(t, sf, si):
     """Motor speed, its rate, and normal force at time ``t`` (with its excitation)."""
     speed, accel = schedule_value(t, sf, si[OFF_ST], si[OFF_SV], si[N_ST])
@@ -156,7 +161,7 @@ def inputs(t, sf, si):
     return speed, accel, force
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _velocity(t, y, sf, si):
     speed, accel, force = inputs(t, sf, si)
     oc = si[OFF_C]
@@ -177,7 +182,7 @@ def sliding_velocity(t, y, sf, si):
     return v
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _friction_rates(law, sf, op, y, nm, v, normal_force, dy):
     """Friction force; writes the internal-state rates into ``dy[nm:]``."""
     va = abs(v)

@@ -49,9 +49,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
     ),
     "cycles": ("creepgroan.solvers.cycles:stick_slip_cycle_kernel",),
     "switch": (
-        "creepgroan.solvers.switch:_scan",
-        "creepgroan.solvers.switch:_sample_chain",
-        "creepgroan.solvers.switch:_expm_table",
+        "creepgroan.solvers._switch_kernels:_scan",
+        "creepgroan.solvers._switch_kernels:_sample_chain",
+        "creepgroan.solvers._switch_kernels:_expm_table",
     ),
 }
 #: Groups another one builds on (compiled first, in the same process).

@@ -23,21 +23,18 @@ from numba import njit
 
 from creepgroan.solvers._stepping import (
     DENSE_COLLOCATION,
-    crossed,
+    after_step,
     dense_eval,
     event_start,
     first_knot,
     initial_step,
-    locate_event,
     lu_factor,
     lu_solve,
-    next_knot,
     pack_stats,
     rms2,
-    sample_dense,
     sample_start,
 )
-from creepgroan.solvers._system import jacobian, rhs, rhs_inline, sliding_velocity
+from creepgroan.solvers._system import jacobian, rhs, rhs_inline
 
 S6 = 6.0**0.5
 C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
@@ -162,6 +159,15 @@ def _newton(
             break
         dw_norm_old = dw_norm
     return converged, k + 1, rate, nfev
+
+
+@njit(cache=True, error_model="numpy")
+def _copy_rows(src, dst):
+    """``dst[:, :] = src`` as a loop: a slice assignment compiles Numba's shape-mismatch
+    error message (string formatting), a measurable part of the kernel's compile time."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -342,7 +348,7 @@ def integrate_kernel(
                         z[i, j] = 0.0
             for j in range(n):
                 scale[j] = atol[j] + abs(y[j]) * rtol
-            z0[:, :] = z
+            _copy_rows(z, z0)
             converged = False
             while not converged:
                 if not lu_valid:
@@ -363,7 +369,7 @@ def integrate_kernel(
                     njev += 1
                     current_jac = True
                     lu_valid = False
-                    z[:, :] = z0  # retry from the predictor, not the failed iterate
+                    _copy_rows(z0, z)  # retry from the predictor, not the failed iterate
             if status != 0:
                 break
             if not converged:
@@ -443,34 +449,17 @@ def integrate_kernel(
             q[2, j] = z[0, j] * P[0, 2] + z[1, j] * P[1, 2] + z[2, j] * P[2, 2]
             y[j] = y_new[j]
             f[j] = f_new[j]
-        t_old = t
-        h_dense = t_new - t
-        t = t_new
         have_dense = True
         steps += 1
-
-        if event_direction != 0:
-            v_new = sliding_velocity(t, y, sf, si) - event_level
-            if crossed(event_direction, v_old, v_new):
-                t = locate_event(
-                    DENSE_COLLOCATION, t_old, t, v_old, v_new, h_dense, y_old, y, q,
-                    sf, si, event_level, ytmp, y,
-                )  # fmt: skip
-                event = 1.0
-            v_old = v_new
-
-        k_sample = sample_dense(
-            DENSE_COLLOCATION, t, t_old, h_dense, y_old, y, q, sample_t, k_sample, samples_out
-        )
-        if event > 0.0:
-            break
-        if t >= t_bound and t < t1:
-            ib, t_bound = next_knot(breaks, ib, t1)
-        if steps >= max_steps and t < t1:
-            status = 3
+        t_old = t
+        h_dense = t_new - t
+        t, v_old, event, k_sample, ib, t_bound, status = after_step(
+            DENSE_COLLOCATION, t_old, t_new, y_old, y, y, q, sf, si, event_direction, event_level,
+            v_old, ytmp, sample_t, k_sample, samples_out, breaks, ib, t_bound, t1, steps,
+            max_steps,
+        )  # fmt: skip
+        if event > 0.0 or status != 0:
             break
 
-    for j in range(n):
-        y_out[j] = y[j]
-    pack_stats(stats, steps, nrej, nfev, njev, nlu, t, h_abs, event)
+    pack_stats(stats, y, y_out, steps, nrej, nfev, njev, nlu, t, h_abs, event)
     return status, k_sample

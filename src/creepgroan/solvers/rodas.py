@@ -92,16 +92,13 @@ from creepgroan.friction import KERNEL_BRISTLE, KERNEL_DAHL, KERNEL_KINETIC
 from creepgroan.solvers import _system
 from creepgroan.solvers._stepping import (
     DENSE_ROSENBROCK,
-    crossed,
+    after_step,
     event_start,
     first_knot,
     initial_step,
-    locate_event,
     lu_factor,
     lu_solve,
-    next_knot,
     pack_stats,
-    sample_dense,
     sample_start,
 )
 from creepgroan.solvers._system import (
@@ -118,9 +115,8 @@ from creepgroan.solvers._system import (
     rhs,
     rhs_inline,
     schedule_value,
-    sliding_velocity,
 )
-from creepgroan.solvers._system import _velocity as velocity_inline
+from creepgroan.solvers._system import _velocity as velocity_inputs
 from creepgroan.solvers.radau import STATUS_MESSAGES
 
 __all__ = [
@@ -334,13 +330,13 @@ def _time_to_kink(t, y, f, sf, si, delt):
     ``dv/dt = c . dx/dt + dv/dt|_x``, the explicit part by the same forward
     difference as ``f_t`` (``delt`` > 0) or zero.
     """
-    v, _, _ = velocity_inline(t, y, sf, si)
+    v, _, _ = velocity_inputs(t, y, sf, si)
     vdot = 0.0
     oc = si[OFF_C]
     for i in range(si[NM]):
         vdot += sf[oc + i] * f[i]
     if delt > 0.0:
-        v2, _, _ = velocity_inline(t + delt, y, sf, si)
+        v2, _, _ = velocity_inputs(t + delt, y, sf, si)
         vdot += (v2 - v) / delt
     if v * vdot < 0.0:
         return -v / vdot
@@ -385,7 +381,6 @@ def _integrate(
     y_old = y.copy()
     y_end = y.copy()
     t_old = t0
-    h_dense = 1.0
 
     t = t0
     k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
@@ -547,35 +542,17 @@ def _integrate(
                 for st in range(s):
                     acc += hd[m, st] * k[st, j]
                 q[m, j] = acc
-        t_old = t
-        h_dense = t_new - t
-        t = t_new
         steps += 1
-
-        if event_direction != 0:
-            v_new = sliding_velocity(t, y, sf, si) - event_level
-            if crossed(event_direction, v_old, v_new):
-                t = locate_event(
-                    DENSE_ROSENBROCK, t_old, t, v_old, v_new, h_dense, y_old, y_end, q,
-                    sf, si, event_level, ytmp, y,
-                )  # fmt: skip
-                event = 1.0
-            v_old = v_new
-
-        k_sample = sample_dense(
-            DENSE_ROSENBROCK, t, t_old, h_dense, y_old, y_end, q, sample_t, k_sample, samples_out
-        )
-        if event > 0.0:
-            break
-        if t >= t_bound and t < t1:
-            ib, t_bound = next_knot(breaks, ib, t1)
-        if steps >= max_steps and t < t1:
-            status = 3
+        t_old = t
+        t, v_old, event, k_sample, ib, t_bound, status = after_step(
+            DENSE_ROSENBROCK, t_old, t_new, y_old, y_end, y, q, sf, si, event_direction,
+            event_level, v_old, ytmp, sample_t, k_sample, samples_out, breaks, ib, t_bound, t1,
+            steps, max_steps,
+        )  # fmt: skip
+        if event > 0.0 or status != 0:
             break
 
-    for j in range(n):
-        y_out[j] = y[j]
-    pack_stats(stats, steps, nrej, nfev, njev, nlu, t, h_abs, event)
+    pack_stats(stats, y, y_out, steps, nrej, nfev, njev, nlu, t, h_abs, event)
     return status, k_sample
 
 
