@@ -198,7 +198,12 @@ def main() -> None:
         print(
             f"    then warm: the same simulate with --out {cold['simulate_warm']:.2f} s "
             f"(target <= 1.2 s: {'met' if cold['simulate_warm'] <= 1.2 else 'NOT met'}; "
-            f"compile notice {'SHOWN' if cold['notice_warm'] else 'not shown'})\n"
+            f"compile notice {'SHOWN' if cold['notice_warm'] else 'not shown'})"
+        )
+        print(
+            "    CPU seconds (user + system, all processes): "
+            + ", ".join(f"{k} {v:.1f} s" for k, v in _CPU.items())
+            + "\n"
         )
 
     # (2) the 2 s simulation

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -26,13 +27,26 @@ from pathlib import Path
 CLI = [sys.executable, "-m", "creepgroan.cli.main"]
 
 
-def best_wall(cmd: list[str], runs: int) -> float:
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def best_wall(cmd: list[str], runs: int) -> tuple[float, float]:
+    """Best wall time and best CPU time (user + system) of ``runs`` fresh processes.
+
+    The CPU time is the figure to compare on a loaded machine: other jobs stretch the wall
+    time of a short process far more than the CPU time it needs.
+    """
     best = float("inf")
+    best_cpu = float("inf")
     for _ in range(runs):
+        c0 = _children_cpu()
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         best = min(best, time.perf_counter() - t0)
-    return best
+        best_cpu = min(best_cpu, _children_cpu() - c0)
+    return best, best_cpu
 
 
 def main() -> None:
@@ -58,11 +72,11 @@ def main() -> None:
             ("simulate --duration 2 --out x.nc", sim, 1.2),
         ]
         for label, cmd, target in rows:
-            wall = best_wall(cmd, args.runs)
+            wall, cpu = best_wall(cmd, args.runs)
             verdict = "" if target is None else f"  (target <= {target:g} s: "
             if target is not None:
                 verdict += "met)" if wall <= target else "NOT met)"
-            print(f"  {label:34s} {wall:6.3f} s{verdict}")
+            print(f"  {label:34s} {wall:6.3f} s  (CPU {cpu:6.3f} s){verdict}")
 
 
 if __name__ == "__main__":

@@ -58,7 +58,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
 NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau",)}
 #: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
 #: the estimate until this machine has measured its own.
-DEFAULT_SECONDS: dict[str, float] = {"radau": 65.0, "rodas": 40.0, "cycles": 20.0, "switch": 25.0}
+DEFAULT_SECONDS: dict[str, float] = {"radau": 45.0, "rodas": 27.0, "cycles": 15.0, "switch": 15.0}
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
 _checked: set[str] = set()
