@@ -19,6 +19,10 @@ from .maps import creep_groan_map as creep_groan_map
 from .ramps import (
     ramp_experiment as ramp_experiment,
 )
+from .robustness import Distribution as Distribution
+from .robustness import RobustnessResult as RobustnessResult
+from .robustness import Scatter as Scatter
+from .robustness import groan_robustness as groan_robustness
 from .stability import Stability as Stability
 from .stability import calibrate_pressure_area as calibrate_pressure_area
 from .stability import critical_normal_force as critical_normal_force

@@ -71,8 +71,11 @@ def run_on_cluster(
     workers: int = 1,
     timeout: float = 60.0,
     notify: Callable[[str], None] | None = None,
+    key: str = "creepgroan-tile",
 ) -> None:
     """Run ``func(*args, tile)`` for every tile of ``todo`` on the cluster at ``address``.
+
+    Task keys are ``f"{key}-{tile.index}"``.
 
     ``on_result`` gets each result as it finishes. A scheduler or worker that goes away
     ends the run with :class:`~creepgroan.errors.WorkLost`; an interrupt cancels the
@@ -83,7 +86,7 @@ def run_on_cluster(
     except ImportError:  # pragma: no cover - dependency declared
         raise ParameterError("--scheduler", "needs the 'distributed' package") from None
     with _quiet_distributed():
-        _run(address, func, args, todo, on_result, workers, timeout, notify)
+        _run(address, func, args, todo, on_result, workers, timeout, notify, key)
 
 
 @contextlib.contextmanager
@@ -103,7 +106,7 @@ def _quiet_distributed():
             logger.setLevel(level)
 
 
-def _run(address, func, args, todo, on_result, workers, timeout, notify) -> None:
+def _run(address, func, args, todo, on_result, workers, timeout, notify, key) -> None:
     from distributed import as_completed
     from distributed.client import FutureCancelledError
     from distributed.comm.core import CommClosedError
@@ -113,10 +116,7 @@ def _run(address, func, args, todo, on_result, workers, timeout, notify) -> None
     futures = []
     try:
         _wait_for_workers(client, address, timeout, notify)
-        futures = [
-            client.submit(func, *args, t, pure=False, key=f"creepgroan-tile-{t.index}")
-            for t in todo
-        ]
+        futures = [client.submit(func, *args, t, pure=False, key=f"{key}-{t.index}") for t in todo]
         for fut in as_completed(futures):
             on_result(fut.result())
     except KilledWorker as exc:

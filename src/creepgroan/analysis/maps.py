@@ -28,7 +28,7 @@ import shutil
 import signal
 import warnings
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -611,7 +611,7 @@ def _stop_pool(pool) -> None:
     pool.shutdown(wait=True)
 
 
-def _run_pool(model, grid, options, todo, workers, on_result) -> None:
+def _run_pool(func, args, todo, workers, on_result) -> None:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -622,7 +622,7 @@ def _run_pool(model, grid, options, todo, workers, on_result) -> None:
     )
     finished = False
     try:
-        futures = [pool.submit(compute_tile, model, grid, options, t) for t in todo]
+        futures = [pool.submit(func, *args, t) for t in todo]
         for fut in as_completed(futures):
             on_result(fut.result())
         finished = True
@@ -633,6 +633,54 @@ def _run_pool(model, grid, options, todo, workers, on_result) -> None:
             pool.shutdown(wait=True)
         else:
             _stop_pool(pool)
+
+
+def run_tasks(
+    func: Callable,
+    args: tuple,
+    todo: Sequence,
+    on_result: Callable[[dict], None],
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    cluster_timeout: float = 60.0,
+    notify: Callable[[str], None] | None = None,
+    kernels: tuple[str, ...] = ("cycles",),
+    key: str = "creepgroan-tile",
+) -> None:
+    """Run ``func(*args, task)`` for every task of ``todo`` as the map runs its tiles.
+
+    ``todo`` holds picklable tasks with an ``index``; ``on_result`` gets each result as it
+    finishes (in any order). One process (``workers <= 1``), a pool of ``workers`` local
+    processes, or the Dask scheduler at ``scheduler`` (``"local"``: a local cluster of
+    ``workers`` processes; task keys ``f"{key}-{index}"``). The ``kernels`` are compiled
+    once before local workers start. A lost worker or scheduler raises
+    :class:`~creepgroan.errors.WorkLost`; Ctrl-C and SIGTERM end the workers first.
+    """
+    if not todo:
+        return
+    if scheduler is not None:
+        from creepgroan.analysis._dask import run_on_cluster
+
+        run_on_cluster(
+            scheduler,
+            func,
+            args,
+            todo,
+            on_result,
+            workers=workers,
+            timeout=cluster_timeout,
+            notify=notify,
+            key=key,
+        )
+        return
+    # Compile (visibly, once) before the workers start, rather than in each of them.
+    ensure_compiled(kernels)
+    if workers <= 1 or len(todo) == 1:
+        for t in todo:
+            on_result(func(*args, t))
+        return
+    _run_pool(func, args, todo, workers, on_result)
 
 
 def _run_tiles(
@@ -646,29 +694,17 @@ def _run_tiles(
     cluster_timeout: float,
     notify: Callable[[str], None] | None,
 ) -> None:
-    if not todo:
-        return
-    if scheduler is not None:
-        from creepgroan.analysis._dask import run_on_cluster
-
-        run_on_cluster(
-            scheduler,
-            compute_tile,
-            (model, grid, options),
-            todo,
-            on_result,
-            workers=workers,
-            timeout=cluster_timeout,
-            notify=notify,
-        )
-        return
-    # Compile (visibly, once) before the workers start, rather than in each of them.
-    ensure_compiled(("switch",) if model.friction.set_valued else ("cycles",))
-    if workers <= 1 or len(todo) == 1:
-        for t in todo:
-            on_result(compute_tile(model, grid, options, t))
-        return
-    _run_pool(model, grid, options, todo, workers, on_result)
+    run_tasks(
+        compute_tile,
+        (model, grid, options),
+        todo,
+        on_result,
+        workers=workers,
+        scheduler=scheduler,
+        cluster_timeout=cluster_timeout,
+        notify=notify,
+        kernels=("switch",) if model.friction.set_valued else ("cycles",),
+    )
 
 
 def creep_groan_map(

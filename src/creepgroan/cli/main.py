@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "observe": "creepgroan.cli.observe",
     "presets": "creepgroan.cli.presets",
     "ramp": "creepgroan.cli.ramp",
+    "robustness": "creepgroan.cli.robustness",
     "simulate": "creepgroan.cli.simulate",
     "stability": "creepgroan.cli.stability",
     "warmup": "creepgroan.cli.warmup",
