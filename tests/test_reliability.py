@@ -50,6 +50,7 @@ SIM = "simulate idealized-brake --duration 0.01"
 MAP = "map idealized-brake --speed 0.1:0.5:3 --pressure 1:9:3"
 RAMP = "ramp idealized-brake --pressure 1:8"
 BIF = "bifurcation idealized-brake --speed 0.2"
+ROB = "robustness idealized-brake --speed 0.1:0.5:3 --pressure 1:9:3 --scatter shaft.damping"
 
 #: Bad command lines (run in a scratch directory holding the files of :func:`scratch`).
 CLI_CASES: tuple[Case, ...] = (
@@ -131,6 +132,15 @@ CLI_CASES: tuple[Case, ...] = (
     ),
     _c("map: zero cluster timeout", f"{MAP} --cluster-timeout 0", "--cluster-timeout"),
     _c("map: tolerance not a number", f"{MAP} --rtol tight", "--rtol"),
+    _c("robustness: unknown distribution", f"{ROB}=gauss:2:0.1 --out r.nc", "--scatter"),
+    _c("robustness: uniform with LO > HI", f"{ROB}=uniform:2.5:2 --out r.nc", "--scatter"),
+    _c("robustness: a value in a wrong unit", f"{ROB}=uniform:2m:3m --out r.nc", "--scatter"),
+    _c("robustness: samples < 2", f"{ROB}=uniform:2:2.5 --samples 1", "--samples"),
+    _c(
+        "robustness: a sample outside the key's range",
+        f"{ROB}=normal:2:1 --out r.nc --plot r.png",
+        "shaft.damping",
+    ),
     _c("bifurcation: nothing swept", BIF, "bifurcation"),
     _c(
         "bifurcation: two quantities swept",

@@ -1,0 +1,117 @@
+"""``creepgroan robustness``: distributions with units, a small run on the real-brake rig, and
+process hygiene (SIGTERM ends the workers, keeps the sample maps, ``--resume`` continues to
+a bitwise identical result)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+import creepgroan
+from creepgroan.analysis.robustness import samples
+from creepgroan.cli.main import main
+from creepgroan.cli.robustness import parse_scatter
+from creepgroan.errors import ParameterError
+from creepgroan.io.netcdf import read_netcdf
+
+PATIENCE = 300.0
+
+
+def test_distributions_take_model_file_units():
+    s = parse_scatter("shaft.damping=uniform:2 N*m*s:2.5 N*m*s")
+    assert s.key == "shaft.damping" and s.distribution.params == (2.0, 2.5)
+    s = parse_scatter("friction.stribeck_velocity=truncnormal:25 mm/s:2 mm/s:20 mm/s:30 mm/s")
+    assert np.allclose(s.distribution.params, (0.025, 0.002, 0.02, 0.03))
+    s = parse_scatter("modes[2].alpha=lognormal:0.13:0.1")
+    assert s.distribution.params == (0.13, 0.1)
+    assert parse_scatter("friction.mu_difference=normal:0.009:0.0009").distribution.kind == "normal"
+    with pytest.raises(ParameterError, match="does not convert"):
+        parse_scatter("shaft.damping=uniform:2 m:3 m")
+    with pytest.raises(ParameterError, match="not a model-file key"):
+        parse_scatter("pad.weight=uniform:1:2")
+
+
+def test_a_small_study_of_the_real_brake_writes_its_dataset_and_picture(tmp_path, monkeypatch):
+    """Thesis ranges: mu_s - mu_d +-30 %, Stribeck velocity +-20 %."""
+    monkeypatch.chdir(tmp_path)
+    argv = ["robustness", "real-brake", "--speed", "0.1:0.6:2", "--pressure", "1:9:2",
+            "--scatter", "friction.mu_difference=uniform:0.021:0.039",
+            "--scatter", "friction.stribeck_velocity=uniform:43.76 mm/s:65.64 mm/s",
+            "--samples", "2", "--workers", "1", "--out", "r.nc", "--plot", "r.png"]  # fmt: skip
+    assert main(argv) == 0
+    ds = read_netcdf(tmp_path / "r.nc")
+    total = sum(ds[f"p_region_{k}"].values for k in (1, 2, 3, 4))
+    assert np.allclose(total, 1.0)
+    assert np.allclose(ds.p_groan.values, ds.p_region_2.values + ds.p_region_3.values)
+    lo, hi = ds.p_groan_ci.values[..., 0], ds.p_groan_ci.values[..., 1]
+    assert np.all((lo <= ds.p_groan.values) & (ds.p_groan.values <= hi))
+    assert (tmp_path / "r.png").stat().st_size > 10_000
+    assert not (tmp_path / "r.nc.samples").exists()
+
+
+# -- process hygiene -------------------------------------------------------------------------
+
+MODEL = "idealized-brake"
+N = 4
+ARGS = ["--speed", "0.1:0.6:6", "--pressure", "1:12:4", "--scatter",
+        "shaft.damping=uniform:2:2.5", "--samples", str(N)]  # fmt: skip
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env.setdefault("NUMBA_CACHE_DIR", str(Path(creepgroan.__file__).parents[2] / ".numba_cache"))
+    env.update(OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg")
+    return env
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path, monkeypatch):
+    err_path = tmp_path / "stderr.txt"
+    with open(err_path, "w") as err:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "creepgroan.cli.main", "robustness", MODEL, *ARGS,
+             "--workers", "2", "--out", "r.nc"],
+            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err, env=_env(),
+        )  # fmt: skip
+    ckpt = tmp_path / "r.nc.samples"
+    deadline = time.monotonic() + PATIENCE
+    while not (ckpt.is_dir() and any(ckpt.glob("tile-*.npz"))):
+        assert proc.poll() is None, err_path.read_text()
+        assert time.monotonic() < deadline, "no sample map within the patience"
+        time.sleep(0.02)
+    family = psutil.Process(proc.pid).children(recursive=True)
+    assert family, "the study runs worker processes"
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(PATIENCE) == 143
+    text = err_path.read_text()
+    errors = [ln for ln in text.splitlines() if ln.startswith("error:")]
+    assert "Traceback" not in text and len(errors) == 1, text
+    assert "SIGTERM" in errors[0] and "--resume" in errors[0]
+    _, alive = psutil.wait_procs(family, timeout=30)
+    assert not alive
+    assert not (tmp_path / "r.nc").exists()
+    kept = len(list(ckpt.glob("tile-*.npz")))
+    monkeypatch.chdir(tmp_path)
+    done = []
+    monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))
+    assert main(["robustness", MODEL, *ARGS, "--workers", "1", "--out", "r.nc", "--resume"]) == 0
+    ds = read_netcdf(tmp_path / "r.nc")
+    assert len(done) == ds.attrs["sample_maps"] - kept  # only the missing maps were computed
+    assert not ckpt.exists()
+    # (that a resumed study is bitwise the uninterrupted one: tests/test_robustness_maps.py)
+
+
+def _counted(func, done: list):
+    def wrapper(*args):
+        done.append(args[-1].index)
+        return func(*args)
+
+    return wrapper
