@@ -185,9 +185,13 @@ def _check_samples(model, keys, unique) -> None:
                     f"{exc.where}: {exc.what}; keep each distribution inside the allowed "
                     "range (a truncnormal or uniform distribution)",
                 ) from None
-        suspicious.update(str(w.message) for w in caught)
-    for text in sorted(suspicious)[:3]:
-        warnings.warn(f"some samples: {text}", SuspiciousParameterWarning, stacklevel=3)
+        for w in caught:
+            if issubclass(w.category, SuspiciousParameterWarning):
+                suspicious.add((w.category, str(w.message)))
+            else:
+                warnings.warn(w.message, w.category, stacklevel=3)
+    for category, text in sorted(suspicious, key=lambda x: x[1])[:3]:
+        warnings.warn(f"some samples: {text}", category, stacklevel=3)
 
 
 def _digest(model, grid, options, scatter, samples, method, seed) -> str:
@@ -271,7 +275,6 @@ def _dataset(
         data[f"{name}_samples"] = (("sample", dim), all_rows[name][: 2 * n], {"units": cunit})
 
     # sensitivity: groan area, critical curves, groan indicator per cell (all n (d+2) rows)
-    all_region = None
     area = np.empty(inverse.size)
     for r, i in enumerate(inverse):
         reg = results[int(i)]["region"]
