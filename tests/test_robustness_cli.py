@@ -115,3 +115,36 @@ def _counted(func, done: list):
         return func(*args)
 
     return wrapper
+
+
+_REAL_COMPUTE = samples.compute_sample
+
+
+def _dies_on_the_last(model, grid, options, keys, task):
+    """A worker that is killed (out of memory, say) while computing the last sample."""
+    if task.index == _LAST:
+        time.sleep(1.0)  # the other worker finishes the rest first
+        os._exit(9)
+    return _REAL_COMPUTE(model, grid, options, keys, task)
+
+
+_LAST = 3  # one parameter, n = 2: A, B (A_B(1) = B): four distinct samples
+
+
+def test_a_lost_worker_ends_the_study_with_the_samples_kept(tmp_path, monkeypatch):
+    from creepgroan.analysis.maps import MapGrid
+    from creepgroan.analysis.robustness import Distribution, Scatter, groan_robustness
+    from creepgroan.errors import WorkLost
+
+    model = creepgroan.load_preset(MODEL)
+    grid = MapGrid((0.35, 0.5), (8.0,), "pressure")
+    scatter = [Scatter("shaft.damping", Distribution("uniform", (2.0, 2.5)))]
+    ckpt = tmp_path / "ckpt"
+    monkeypatch.setattr(samples, "compute_sample", _dies_on_the_last)
+    with pytest.raises(WorkLost, match=r"worker process was lost.*kept.*--resume"):
+        groan_robustness(model, scatter, grid, 2, workers=2, checkpoint_dir=ckpt)
+    kept = sorted(p.name for p in ckpt.glob("tile-*.npz"))
+    assert kept and "tile-00003.npz" not in kept
+    monkeypatch.setattr(samples, "compute_sample", _REAL_COMPUTE)
+    ds = groan_robustness(model, scatter, grid, 2, workers=1, checkpoint_dir=ckpt, resume=True)
+    assert ds.to_dataset().attrs["sample_maps"] == 4
