@@ -18,9 +18,9 @@ import pytest
 import creepgroan
 from creepgroan.analysis.robustness import samples
 from creepgroan.cli.main import main
-from creepgroan.cli.robustness import parse_scatter
 from creepgroan.errors import ParameterError
 from creepgroan.io.netcdf import read_netcdf
+from creepgroan.io.scatter import parse_scatter
 
 PATIENCE = 300.0
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import re
+import os
 import sys
 from pathlib import Path
 
 from creepgroan.cli import _args
 from creepgroan.errors import ParameterError, Terminated
+from creepgroan.io.scatter import parse_scatter
 
 
 def add_parser(sub):
@@ -44,44 +45,6 @@ def add_parser(sub):
     return p
 
 
-def parse_scatter(text: str):
-    """``KEY=KIND:A:B...`` -> Scatter, each number with an optional unit (``2 N*m*s``)."""
-    from creepgroan.analysis.robustness import DERIVED_KEYS, DISTRIBUTIONS, Distribution, Scatter
-    from creepgroan.io.units import KEY_UNITS, KeyUnit, convert
-
-    key, sep, dist = text.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise ParameterError("--scatter", f"expected KEY=DIST, got {text!r}")
-    kind, *fields = dist.strip().split(":")
-    if kind not in DISTRIBUTIONS:
-        raise ParameterError(
-            f"--scatter {key}",
-            f"unknown distribution {kind!r}; allowed: normal:MEAN:SD, uniform:LO:HI, "
-            "lognormal:MEDIAN:SIGMA, truncnormal:MEAN:SD:LO:HI",
-        )
-    names = DISTRIBUTIONS[kind]
-    if len(fields) != len(names):
-        raise ParameterError(
-            f"--scatter {key}", f"{kind} takes {':'.join(n.upper() for n in names)}, got {dist!r}"
-        )
-    base = re.sub(r"\[\d+\]", "", key)
-    spec = KeyUnit("", "a friction coefficient difference") if key in DERIVED_KEYS else None
-    spec = spec or KEY_UNITS.get(base)
-    if spec is None:
-        raise ParameterError(
-            f"--scatter {key}", "not a model-file key (docs/model-file.md lists them)"
-        )
-    values = [
-        convert(f, "" if name == "sigma" else spec.unit, f"--scatter {key}", spec.what)
-        for f, name in zip(fields, names, strict=True)
-    ]
-    try:
-        return Scatter(key, Distribution(kind, tuple(values)))
-    except ParameterError as exc:
-        raise ParameterError(f"--scatter {key}", exc.what) from None
-
-
 def run(args) -> int:
     from creepgroan.analysis.limit_cycle import CycleSettings
     from creepgroan.analysis.maps import Checkpoints, MapGrid, MapOptions
@@ -106,26 +69,27 @@ def run(args) -> int:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         model = resolve_model(args.model, args.set)
-        with _args.progress_meter("sample maps") as meter:
-            try:
-                result = groan_robustness(
-                    model, scatter, MapGrid(speeds, loads, kind), samples, method=args.method,
-                    seed=seed, options=MapOptions(cycle=CycleSettings(rtol=rtol)),
-                    confidence=confidence, interval=args.interval, reference_load=ref,
-                    workers=workers, scheduler=args.scheduler, checkpoint_dir=checkpoint,
-                    resume=args.resume, cluster_timeout=timeout, force=args.force,
-                    progress=None if meter is None else (lambda k, n: meter(k / max(n, 1))),
-                    notify=lambda text: print(f"robustness: {text}", file=sys.stderr),
-                )  # fmt: skip
-            except KeyboardInterrupt as exc:
-                outs.rollback()
-                term = isinstance(exc, Terminated)
-                print(
-                    f"error: robustness: stopped by {'SIGTERM' if term else 'Ctrl-C'}; "
-                    + _kept(checkpoint),
-                    file=sys.stderr,
-                )
-                return 143 if term else 130
+        bar = _Bar()
+        try:
+            result = groan_robustness(
+                model, scatter, MapGrid(speeds, loads, kind), samples, method=args.method,
+                seed=seed, options=MapOptions(cycle=CycleSettings(rtol=rtol)),
+                confidence=confidence, interval=args.interval, reference_load=ref,
+                workers=workers, scheduler=args.scheduler, checkpoint_dir=checkpoint,
+                resume=args.resume, cluster_timeout=timeout, force=args.force, progress=bar,
+                notify=lambda text: print(f"robustness: {text}", file=sys.stderr),
+            )  # fmt: skip
+        except KeyboardInterrupt as exc:
+            outs.rollback()
+            term = isinstance(exc, Terminated)
+            print(
+                f"error: robustness: stopped by {'SIGTERM' if term else 'Ctrl-C'}; "
+                + _kept(checkpoint),
+                file=sys.stderr,
+            )
+            return 143 if term else 130
+        finally:
+            bar.close()
         if out is not None:
             write_netcdf(result.to_dataset(), out)
         if plot is not None:
@@ -144,3 +108,24 @@ def _kept(checkpoint: str | None) -> str:
     if not n:
         return "no sample map was finished"
     return f"{n} finished sample maps are kept in {checkpoint!r}; run again with --resume"
+
+
+class _Bar:
+    """A tqdm bar over the sample maps on stderr (on a terminal, outside CI)."""
+
+    def __init__(self) -> None:
+        self._bar = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            off = True if os.environ.get("CI") else None
+            self._bar = tqdm(total=total, desc="sample maps", file=sys.stderr, leave=False,
+                             disable=off)  # fmt: skip
+        self._bar.n = done
+        self._bar.refresh()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
