@@ -83,7 +83,7 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
         )  # fmt: skip
     ckpt = tmp_path / "r.nc.samples"
     deadline = time.monotonic() + PATIENCE
-    while not (ckpt.is_dir() and any(ckpt.glob("tile-*.npz"))):
+    while not (ckpt.is_dir() and any(ckpt.glob("tile-?????.npz"))):
         assert proc.poll() is None, err_path.read_text()
         assert time.monotonic() < deadline, "no sample map within the patience"
         time.sleep(0.02)
@@ -98,7 +98,7 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
     _, alive = psutil.wait_procs(family, timeout=30)
     assert not alive
     assert not (tmp_path / "r.nc").exists()
-    kept = len(list(ckpt.glob("tile-*.npz")))
+    kept = len(list(ckpt.glob("tile-?????.npz")))
     monkeypatch.chdir(tmp_path)
     done = []
     monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))
@@ -143,7 +143,7 @@ def test_a_lost_worker_ends_the_study_with_the_samples_kept(tmp_path, monkeypatc
     monkeypatch.setattr(samples, "compute_sample", _dies_on_the_last)
     with pytest.raises(WorkLost, match=r"worker process was lost.*kept.*--resume"):
         groan_robustness(model, scatter, grid, 2, workers=2, checkpoint_dir=ckpt)
-    kept = sorted(p.name for p in ckpt.glob("tile-*.npz"))
+    kept = sorted(p.name for p in ckpt.glob("tile-?????.npz"))
     assert kept and "tile-00003.npz" not in kept
     monkeypatch.setattr(samples, "compute_sample", _REAL_COMPUTE)
     ds = groan_robustness(model, scatter, grid, 2, workers=1, checkpoint_dir=ckpt, resume=True)

@@ -90,7 +90,7 @@ def test_one_parameter_probability_is_the_mass_beyond_the_boundary(ideal, one_pa
 
 def test_the_result_is_bitwise_the_same_on_one_worker_and_after_resuming(ideal, one_parameter):
     ds, ckpt = one_parameter
-    tiles = sorted(ckpt.glob("tile-*.npz"))
+    tiles = sorted(ckpt.glob("tile-?????.npz"))
     assert len(tiles) == ds.attrs["sample_maps"]
     for p in tiles[::2]:
         p.unlink()

@@ -104,7 +104,7 @@ def _kept(checkpoint: str | None) -> str:
     if checkpoint is None:
         return "no checkpoints (give --out to keep finished sample maps)"
     d = Path(checkpoint)
-    n = len(list(d.glob("tile-*.npz"))) if d.is_dir() else 0
+    n = len(list(d.glob("tile-?????.npz"))) if d.is_dir() else 0
     if not n:
         return "no sample map was finished"
     return f"{n} finished sample maps are kept in {checkpoint!r}; run again with --resume"
