@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "basin": "creepgroan.cli.basin",
     "bifurcation": "creepgroan.cli.bifurcation",
     "calibrate": "creepgroan.cli.calibrate",
+    "continuation": "creepgroan.cli.continuation",
     "countermeasure": "creepgroan.cli.countermeasure",
     "detect": "creepgroan.cli.detect",
     "fit-frf": "creepgroan.cli.fit_frf",

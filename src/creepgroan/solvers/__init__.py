@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-_KERNEL_MODULES = ("_system", "_stepping", "radau", "rodas", "cycles")
+_KERNEL_MODULES = ("_system", "_stepping", "radau", "rodas", "cycles", "orbits")
 _STAMP = "creepgroan-kernels.sha256"
 
 

@@ -20,7 +20,8 @@ Groups:
 * ``radau``: the Radau IIA kernel, simulation outputs, Jacobians (stability);
 * ``rodas``: the Rodas4 and Rodas5P kernels;
 * ``cycles``: the stick-slip cycle search of the maps (on top of ``radau``);
-* ``switch``: the switch method of the set-valued laws (Coulomb, Stribeck).
+* ``switch``: the switch method of the set-valued laws (Coulomb, Stribeck);
+* ``orbits``: the flow over one period with its sensitivities (continuation).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
         "creepgroan.solvers.rodas:rodas5p_kernel",
     ),
     "cycles": ("creepgroan.solvers.cycles:stick_slip_cycle_kernel",),
+    "orbits": ("creepgroan.solvers.orbits:flow_kernel",),
     "switch": (
         "creepgroan.solvers.switch:_scan",
         "creepgroan.solvers.switch:_sample_chain",
@@ -58,7 +60,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
 NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau",)}
 #: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
 #: the estimate until this machine has measured its own.
-DEFAULT_SECONDS: dict[str, float] = {"radau": 65.0, "rodas": 40.0, "cycles": 20.0, "switch": 25.0}
+DEFAULT_SECONDS: dict[str, float] = {
+    "radau": 65.0, "rodas": 40.0, "cycles": 20.0, "switch": 25.0, "orbits": 15.0,
+}  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
 _checked: set[str] = set()
@@ -239,11 +243,27 @@ def _warm_switch() -> None:
     )  # fmt: skip
 
 
+def _warm_orbits() -> None:
+    import numpy as np
+
+    from creepgroan.solvers.orbits import flow_kernel
+
+    system = _system()
+    y0 = _state(system)
+    n = y0.size
+    tau = np.linspace(0.0, 1.0, 5)
+    flow_kernel(
+        *system.packed, y0, 1e-3, tau, system.typical_scales(), True, np.empty((5, n)),
+        np.empty((4, 3, n)), np.empty((n, n + 1)), np.empty(4),
+    )  # fmt: skip
+
+
 WARM: dict[str, Callable[[], None]] = {
     "radau": _warm_radau,
     "rodas": _warm_rodas,
     "cycles": _warm_cycles,
     "switch": _warm_switch,
+    "orbits": _warm_orbits,
 }
 
 

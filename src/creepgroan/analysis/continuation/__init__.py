@@ -1,0 +1,19 @@
+"""Continuation of periodic orbits: from the Hopf point through grazing to the fold.
+
+* :mod:`.family`: the one-parameter family of systems (speed, pressure, normal force,
+  or a model-file key);
+* :mod:`.orbit`: periodic orbits by shooting over a period mesh, monodromy matrix and
+  Floquet multipliers;
+* :mod:`.driver`: pseudo-arclength continuation from the Hopf point;
+* :mod:`.events`: folds, period doubling, torus and grazing from test functions;
+* :mod:`.result`: :class:`Branch` (``summary()``, ``to_dataset()``, ``plot()``);
+* :mod:`.api`: :func:`continuation`, the library face of ``creepgroan continuation``.
+"""
+
+from creepgroan.analysis.continuation.api import continuation
+from creepgroan.analysis.continuation.driver import ContinuationSettings
+from creepgroan.analysis.continuation.family import Family
+from creepgroan.analysis.continuation.orbit import Orbit
+from creepgroan.analysis.continuation.result import Branch
+
+__all__ = ["Branch", "ContinuationSettings", "Family", "Orbit", "continuation"]

@@ -1,0 +1,365 @@
+"""Pseudo-arclength continuation of periodic orbits from the Hopf point of steady sliding.
+
+The unknowns are ``X = (y0 / s, T / T_H, p / p_H)`` (states over their typical
+magnitudes ``s``, the period over the Hopf period, the parameter over its Hopf value);
+the equations are the periodicity ``(y(T) - y0) / s = 0`` and the phase condition
+``<f(y_ref)/s, (y0 - y_ref)/s> = 0`` against the previous orbit (Doedel's
+orthogonality condition for shooting). Each step predicts along the unit tangent
+``t`` (the null vector of the equations' Jacobian, oriented like the previous one) by
+``ds`` and corrects by Newton's method on the equations plus ``<t, X - X_pred> = 0``;
+the step grows after easy corrections and halves after hard or failed ones. The first
+orbit is the Hopf point's eigenvector ``Re(v)`` scaled to a small amplitude, the
+parameter taken from the averaging result (thesis Eq. 3.34-3.35, the load ratio at
+which the averaged slip cycle has that amplitude), both then corrected with the
+amplitude held.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from creepgroan.analysis.averaging import SlipOscillator, averaged_friction
+from creepgroan.analysis.continuation.events import locate_events
+from creepgroan.analysis.continuation.family import Family
+from creepgroan.analysis.continuation.orbit import (
+    Orbit,
+    adapt_mesh,
+    flow,
+    make_orbit,
+    needs_adapting,
+)
+from creepgroan.errors import ParameterError, SolverError
+
+
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Numerical settings of the continuation.
+
+    Attributes
+    ----------
+    rtol : float
+        Error target of each mesh interval, relative to the states' typical magnitudes.
+    start_amplitude : float
+        Amplitude of the first orbit, as a fraction of the grazing amplitude
+        ``Omega0 / omega_H`` (``omega_H`` the Hopf frequency).
+    step, min_step, max_step : float
+        Arclength steps in the scaled unknowns.
+    max_points : int
+        Most orbits on a branch.
+    max_period_ratio : float
+        Stop where the period exceeds this multiple of the Hopf period.
+    grazing_level : float
+        Grazing: the least sliding velocity reaches this fraction of ``r Omega0``.
+        (With the bristle law the "stick" phase creeps at a small positive speed.)
+    """
+
+    rtol: float = 1e-8
+    start_amplitude: float = 0.05
+    step: float = 0.05
+    min_step: float = 1e-5
+    max_step: float = 0.5
+    max_points: int = 400
+    max_period_ratio: float = 20.0
+    grazing_level: float = 0.0
+    initial_intervals: int = 160
+
+    def __post_init__(self) -> None:
+        if not 1e-13 <= self.rtol <= 1e-3:
+            raise ParameterError("rtol", f"must lie in [1e-13, 1e-3], got {self.rtol}")
+        if not 0 < self.start_amplitude < 1:
+            raise ParameterError("start_amplitude", "must lie in (0, 1)")
+        if not 0 < self.min_step <= self.step <= self.max_step:
+            raise ParameterError("step", "needs 0 < min_step <= step <= max_step")
+
+
+@dataclass
+class Shooter:
+    """The shooting equations of one family, in scaled unknowns."""
+
+    family: Family
+    scale: np.ndarray
+    period_ref: float
+    p_ref: float
+    rtol: float
+    tau: np.ndarray
+    evaluations: int = 0
+    _systems: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return self.scale.size
+
+    def system(self, p: float):
+        key = float(p)
+        sysc = self._systems.get(key)
+        if sysc is None:
+            if len(self._systems) > 64:
+                self._systems.clear()
+            sysc = self.family.system(p)
+            self._systems[key] = sysc
+        return sysc
+
+    def unpack(self, x: np.ndarray) -> tuple[np.ndarray, float, float]:
+        n = self.n
+        return x[:n] * self.scale, x[n] * self.period_ref, x[n + 1] * self.p_ref
+
+    def pack(self, y0, period, p) -> np.ndarray:
+        return np.concatenate(
+            [np.asarray(y0) / self.scale, [period / self.period_ref, p / self.p_ref]]
+        )
+
+    def periodicity(self, x: np.ndarray, tau=None):
+        """``(y(T) - y0)/s`` and its Jacobian (n, n + 2) in the scaled unknowns."""
+        tau = self.tau if tau is None else tau
+        y0, period, p = self.unpack(x)
+        sysc = self.system(p)
+        fl = flow(sysc, y0, period, tau, self.scale)
+        self.evaluations += 1
+        s = self.scale
+        g = (fl.end - y0) / s
+        jac = np.empty((self.n, self.n + 2))
+        phi = fl.sensitivity[:, :-1]
+        jac[:, : self.n] = phi * (s[None, :] / s[:, None]) - np.eye(self.n)
+        jac[:, self.n] = fl.sensitivity[:, -1] * self.period_ref / s
+        dp = 1e-7 * max(abs(p), 1e-12)
+        fl2 = flow(self.system(p + dp), y0, period, tau, self.scale, sensitivities=False)
+        self.evaluations += 1
+        jac[:, self.n + 1] = (fl2.end - fl.end) / dp * self.p_ref / s
+        return g, jac, fl, sysc
+
+    def phase_row(self, x_ref: np.ndarray) -> np.ndarray:
+        """The phase condition's row: the scaled flow direction at the reference orbit."""
+        y0, _, p = self.unpack(x_ref)
+        f = self.system(p).rhs(0.0, y0) / self.scale
+        row = np.zeros(self.n + 2)
+        row[: self.n] = f / np.linalg.norm(f)
+        return row
+
+
+def _newton(fun, x0: np.ndarray, max_iter: int = 10, tol: float = 1e-10):
+    """Newton's method on a square system ``fun(x) -> (g, jac, extra)``."""
+    x = x0.copy()
+    last = None
+    for it in range(1, max_iter + 1):
+        g, jac, extra = fun(x)
+        if not np.all(np.isfinite(g)):
+            return None
+        try:
+            dx = np.linalg.solve(jac, -g)
+        except np.linalg.LinAlgError:
+            return None
+        x = x + dx
+        step = float(np.max(np.abs(dx)))
+        if step < tol:
+            g, jac, extra = fun(x)
+            return x, jac, extra, it
+        if last is not None and step > 2.0 * last and it > 2:
+            return None
+        last = step
+    return None
+
+
+def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    """Unit null vector of the (n + 1) x (n + 2) Jacobian, oriented like ``previous``."""
+    _, _, vt = np.linalg.svd(jac)
+    t = vt[-1]
+    if previous is not None and float(t @ previous) < 0:
+        t = -t
+    return t / np.linalg.norm(t)
+
+
+@dataclass
+class Point:
+    """One orbit on the branch with its place in the continuation."""
+
+    x: np.ndarray
+    tangent: np.ndarray
+    arclength: float
+    orbit: Orbit
+
+
+def hopf_parameter(family: Family, lo: float, hi: float, scan: int = 48) -> float | None:
+    """The parameter value in ``[lo, hi]`` where steady sliding changes stability (Hopf)."""
+    grid = np.linspace(lo, hi, scan)
+    vals = np.array([family.max_real_eigenvalue(p) for p in grid])
+    change = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
+    if change.size == 0:
+        return None
+    k = int(change[0])
+    return float(
+        brentq(family.max_real_eigenvalue, grid[k], grid[k + 1], xtol=1e-14 * max(hi, 1.0),
+               rtol=1e-14)
+    )  # fmt: skip
+
+
+def hopf_mode(family: Family, p: float) -> tuple[complex, np.ndarray]:
+    """The critical eigenvalue ``i omega`` and its eigenvector, torsion component 1."""
+    lam, vec = np.linalg.eig(family.jacobian_at_equilibrium(p))
+    k = int(np.argmax(lam.real + 1e-9 * np.sign(lam.imag)))
+    if lam[k].imag < 0:
+        k = int(np.argmin(np.abs(lam - lam[k].conjugate())))
+    v = vec[:, k]
+    return complex(lam[k]), v / v[0]
+
+
+def _averaging_guess(family: Family, p_h: float, amplitude: float) -> float | None:
+    """Parameter where the averaged slip cycle (Eq. 3.34, full exponential) has ``amplitude``."""
+    model = family.model_at(p_h)
+    law = model.friction
+    shaft = model.structure.shaft
+    try:
+        osc = SlipOscillator(
+            shaft.inertia, shaft.stiffness, shaft.damping, shaft.radius, law.mu_static,
+            law.mu_dynamic, law.stribeck_velocity, law.stribeck_exponent,
+        )  # fmt: skip
+    except (AttributeError, ParameterError):
+        return None
+    w, _ = family.operating(p_h)
+    a = osc.beta * osc.omega0 * amplitude
+    j = float(averaged_friction(osc, a, w))
+    if not j > 0:
+        return None
+    kappa = a / (2.0 * j)  # N / N_hopf on the averaged slip cycle of amplitude A
+    if family.parameter in ("pressure", "normal_force"):
+        return p_h * kappa
+    return None
+
+
+def hopf_start(family: Family, p_h: float, settings: ContinuationSettings):
+    """The first orbits: the Hopf point itself and a corrected small orbit beside it."""
+    lam, v = hopf_mode(family, p_h)
+    omega = abs(lam.imag)
+    if omega == 0:
+        raise SolverError("continuation", "the critical eigenvalue at the Hopf point is real")
+    sysc = family.system(p_h)
+    period = 2 * math.pi / omega
+    w, _ = family.operating(p_h)
+    amp = settings.start_amplitude * w / omega
+    y_eq = family.equilibrium(p_h)
+    scale = sysc.typical_scales()
+    tau = np.linspace(0.0, 1.0, settings.initial_intervals + 1)
+    sh = Shooter(family, scale, period, p_h if p_h != 0 else 1.0, settings.rtol, tau)
+    q_re = np.real(v) / scale
+    u_eq = y_eq / scale
+    guess = _averaging_guess(family, p_h, amp)
+    p0 = guess if guess is not None else p_h
+    x0 = sh.pack(y_eq + amp * np.real(v), period, p0)
+
+    phase = sh.phase_row(x0)
+    amp_row = np.zeros(sh.n + 2)
+    amp_row[: sh.n] = q_re / (q_re @ q_re) / amp
+
+    def fun(x):
+        g, jac, fl, sysc = sh.periodicity(x)
+        extra = np.array([phase @ (x - x0), amp_row[: sh.n] @ (x[: sh.n] - u_eq) - 1.0])
+        return np.concatenate([g, extra]), np.vstack([jac, phase, amp_row]), (fl, sysc, jac)
+
+    x = _solve_adapting(sh, fun, x0)
+    if x is None:
+        raise SolverError("continuation", "the first orbit beside the Hopf point did not converge")
+    return sh, x, lam, v
+
+
+def _solve_adapting(sh: Shooter, fun, x0, max_adapt: int = 8):
+    """Newton on ``fun``, then refine the mesh and solve again until it meets ``rtol``."""
+    x = x0
+    for _ in range(max_adapt):
+        sol = _newton(fun, x)
+        if sol is None:
+            return None
+        x, _, (fl, sysc, pjac), _ = sol
+        if not needs_adapting(sh.tau, fl, sh.rtol):
+            return x, pjac, fl, sysc
+        sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
+    return x, pjac, fl, sysc
+
+
+def continue_orbits(
+    family: Family,
+    lo: float,
+    hi: float,
+    settings: ContinuationSettings | None = None,
+    progress=None,
+):
+    """The branch of periodic orbits born at the Hopf point of ``family`` in ``[lo, hi]``.
+
+    Returns
+    -------
+    (points, hopf, shooter)
+        The orbits in order of arclength, the Hopf point ``(p_H, lambda)`` and the
+        shooting equations (mesh, scales).
+    """
+    settings = settings or ContinuationSettings()
+    p_h = hopf_parameter(family, lo, hi)
+    if p_h is None:
+        raise ParameterError(
+            "continuation",
+            f"steady sliding changes stability nowhere in {family.parameter} = {lo:g}..{hi:g}: "
+            "no Hopf point to start from; widen the range",
+        )
+    sh, start, lam, _ = hopf_start(family, p_h, settings)
+    x, pjac, fl, sysc = start
+    y0, period, p = sh.unpack(x)
+    t = _tangent(np.vstack([pjac, sh.phase_row(x)]), None)
+    # away from the Hopf point: the amplitude grows
+    x_h = sh.pack(family.equilibrium(p_h), 2 * math.pi / abs(lam.imag), p_h)
+    if float(t @ (x - x_h)) < 0:
+        t = -t
+    points = [Point(x, t, 0.0, make_orbit(p, period, y0, sh.tau, fl, sysc))]
+    ds = settings.step
+    s = 0.0
+    while len(points) < settings.max_points:
+        prev = points[-1]
+        nxt = _step(sh, prev, ds, settings)
+        if nxt is None:
+            ds *= 0.5
+            if ds < settings.min_step:
+                break
+            continue
+        x, pjac, fl, sysc, iters = nxt
+        y0, period, p = sh.unpack(x)
+        t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
+        s += ds
+        orbit = make_orbit(p, period, y0, sh.tau, fl, sysc)
+        points.append(Point(x, t, s, orbit))
+        if progress is not None:
+            progress(len(points), settings.max_points)
+        if not lo <= p <= hi:
+            break
+        if period > settings.max_period_ratio * sh.period_ref:
+            break
+        if orbit.amplitude < 0.5 * points[0].orbit.amplitude and len(points) > 3:
+            break  # back at a Hopf point
+        ds = min(settings.max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5)))
+    events = locate_events(sh, points, settings)
+    return points, (p_h, lam), events, sh
+
+
+def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings):
+    x_pred = prev.x + ds * prev.tangent
+    phase = sh.phase_row(prev.x)
+    t_prev = prev.tangent
+
+    def fun(x):
+        g, jac, fl, sysc = sh.periodicity(x)
+        extra = np.array([phase @ (x - prev.x), t_prev @ (x - x_pred)])
+        return np.concatenate([g, extra]), np.vstack([jac, phase, t_prev]), (fl, sysc, jac)
+
+    try:
+        sol = _newton(fun, x_pred, max_iter=8)
+        if sol is None:
+            return None
+        x, _, (fl, sysc, pjac), iters = sol
+        if needs_adapting(sh.tau, fl, sh.rtol):
+            sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
+            sol = _solve_adapting(sh, fun, x)
+            if sol is None:
+                return None
+            x, pjac, fl, sysc = sol
+    except SolverError:
+        return None
+    return x, pjac, fl, sysc, iters

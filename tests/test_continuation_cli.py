@@ -1,0 +1,48 @@
+"""``creepgroan continuation``: printed lines, the NetCDF attributes, the picture, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import xarray as xr
+
+from creepgroan.cli.main import main
+
+MODEL = ["idealized-brake", "--set", "model.type=one-dof"]
+
+
+def test_branch_written_printed_and_drawn(tmp_path, capsys):
+    out, png = tmp_path / "branch.nc", tmp_path / "branch.png"
+    argv = ["continuation", *MODEL, "--pressure", "2.4:3.0", "--at", "speed=0.2"]
+    assert main([*argv, "--out", str(out), "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    lines = {ln.split(":")[0]: ln for ln in text.splitlines() if ":" in ln}
+    assert {"hopf", "grazing", "fold"} <= set(lines)
+    with xr.open_dataset(out) as ds:
+        for key in ("hopf", "grazing", "fold"):
+            assert math.isfinite(ds.attrs[key])
+        assert f"{ds.attrs['fold']:.6g}" in lines["fold"]
+        assert 2.4 < ds.attrs["fold"] < ds.attrs["hopf"] < 3.0
+        assert {"pressure", "period", "amplitude", "min_relative_speed", "stable"} <= set(ds)
+        assert ds["pressure"].attrs["units"] == "bar"
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--pressure", "3:2"], "--pressure"),
+        (["--pressure", "3.5:4"], "no Hopf point"),
+        (["--pressure", "1:4", "--at", "load=3"], "--at"),
+        (["--param", "friction.nonsense=1:2"], "friction.nonsense"),
+        (["--pressure", "1:4", "--at", "pressure=2"], "--at"),
+    ],
+)
+def test_bad_input_is_one_line_and_leaves_no_file(tmp_path, capsys, extra, message):
+    out = tmp_path / "b.nc"
+    assert main(["continuation", *MODEL, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
