@@ -17,7 +17,12 @@ import pytest
 import scipy.linalg
 
 from creepgroan.analysis.averaging import SlipOscillator, hopf_normal_force, slip_cycle_amplitude
-from creepgroan.analysis.continuation import ContinuationSettings, Family, continuation
+from creepgroan.analysis.continuation import (
+    ContinuationSettings,
+    Family,
+    boundary_curve,
+    continuation,
+)
 from creepgroan.analysis.continuation.orbit import flow
 from creepgroan.analysis.limit_cycle import CycleSettings, cycle_boundary, find_stick_slip_cycle
 from creepgroan.analysis.stability import critical_normal_force, stability
@@ -149,3 +154,18 @@ def test_dataset_and_summary(branch):
     text = branch.summary()
     for head in ("hopf: ", "grazing: ", "fold: "):
         assert any(line.startswith(head) for line in text.splitlines())
+
+
+def test_boundary_curves_are_the_hopf_roots_and_the_bisected_cycle_boundary(one_dof):
+    speeds = (0.15, 0.3)
+    i_ii = boundary_curve(one_dof, "I/II", *speeds, points=2)
+    ii_iii = boundary_curve(one_dof, "II/III", *speeds, points=2)
+    area = BAR * one_dof.pressure_area
+    for w, p23 in zip(ii_iii.speed, ii_iii.load, strict=True):
+        assert abs(p23 * area / critical_normal_force(one_dof, w) - 1) < 1e-9
+    p12 = i_ii.load[-1]
+    bisected = cycle_boundary(one_dof, (0.97 * p12, 1.03 * p12), speed=0.3, rel_tol=1e-3)
+    assert abs(p12 / bisected - 1) < 5e-3
+    assert np.all(i_ii.load < ii_iii.load)  # region II lies between them
+    ds = i_ii.to_dataset()
+    assert ds.boundary_12.attrs["units"] == "bar" and ds.attrs["method"] == "continuation"

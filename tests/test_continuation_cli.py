@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -46,3 +47,22 @@ def test_bad_input_is_one_line_and_leaves_no_file(tmp_path, capsys, extra, messa
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_map_takes_its_boundaries_from_continuation(tmp_path):
+    out = tmp_path / "map.nc"
+    argv = ["map", *MODEL, "--speed", "0.2:0.3:2", "--pressure", "0:6:9", "--out", str(out)]
+    assert main([*argv, "--boundaries", "continuation"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["boundaries"] == "continuation"
+        step = float(ds.pressure[1] - ds.pressure[0])
+        # the grid's boundaries agree with the continuation within the grid resolution
+        for name in ("boundary_12", "boundary_23"):
+            grid, cont = ds[f"{name}_grid"].values, ds[name].values
+            seen = np.isfinite(grid)
+            assert np.all(np.abs(cont - grid)[seen] <= step), name
+        # where the grid saw no region II, no grid load lies between the two curves
+        loads = ds.pressure.values
+        for k in np.flatnonzero(~np.isfinite(ds.boundary_12_grid.values)):
+            lo, hi = ds.boundary_12.values[k], ds.boundary_23.values[k]
+            assert not np.any((loads > lo) & (loads < hi))

@@ -15,7 +15,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "Follow the branch of periodic orbits born at the Hopf point of steady sliding "
             "along --speed A:B [rad/s], --pressure A:B [bar], --normal-force A:B [N] or "
             "--param SECTION.KEY=A:B (SI), by shooting and pseudo-arclength continuation; "
-            "print the Hopf, grazing and fold points, write the branch and draw it."
+            "print the Hopf, grazing and fold points, write the branch and draw it. "
+            "With --boundary I/II or II/III, trace that boundary of the map over --speed A:B "
+            "(--points speeds) instead."
         ),
     )
     p.add_argument("model", metavar="MODEL", help="preset name or .toml model file")
@@ -28,6 +30,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--at", metavar="pressure=P|normal_force=N|speed=W", action="append", default=[],
         help="hold this operating value (default: the model's)",
     )  # fmt: skip
+    p.add_argument("--boundary", choices=("I/II", "II/III"), help="trace a boundary curve")
+    p.add_argument("--points", metavar="K", default="12", help="speeds of a boundary curve")
     p.add_argument("--out", metavar="FILE.nc")
     p.add_argument("--plot", metavar="FILE.png")
     p.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[])
@@ -70,19 +74,27 @@ def _swept(args) -> tuple[str, tuple[float, float]]:
 
 
 def run(args) -> int:
-    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer, save_figure
     from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
     name, (lo, hi) = _swept(args)
     held = _held(args.at)
+    points = integer("--points", args.points, minimum=2)
+    if args.boundary is not None and (name != "speed" or held):
+        raise ParameterError("--boundary", "traces a boundary over --speed A:B, holding nothing")
     with Outputs() as outs:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         model = resolve_model(args.model, args.set)
-        from creepgroan.analysis.continuation import continuation
+        if args.boundary is not None:
+            from creepgroan.analysis.continuation import boundary_curve
 
-        result = continuation(model, name, lo, hi, **held)
+            result = boundary_curve(model, args.boundary, lo, hi, points=points)
+        else:
+            from creepgroan.analysis.continuation import continuation
+
+            result = continuation(model, name, lo, hi, **held)
         print(result.summary())
         if out is not None:
             write_netcdf(result.to_dataset(), out)

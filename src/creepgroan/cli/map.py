@@ -49,6 +49,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--rtol", default="1e-6", help="integrator tolerance of the cycle search")
     p.add_argument(
+        "--boundaries", choices=("grid", "continuation"), default="grid",
+        help="draw the I/II and II/III boundaries of the grid, or from continuation",
+    )  # fmt: skip
+    p.add_argument(
         "--set",
         metavar="SECTION.KEY=VALUE",
         action="append",
@@ -150,6 +154,10 @@ def run(args) -> int:
             return 143 if isinstance(exc, Terminated) else 130
         finally:
             bar.close()
+        if args.boundaries == "continuation":
+            from creepgroan.analysis.continuation import continuation_boundaries
+
+            ds = continuation_boundaries(model, ds)
         if out is not None:
             write_netcdf(ds, out)
         if plot is not None:

@@ -25,7 +25,7 @@ def _regions(branch) -> list[tuple[float, float, int]]:
     stick-slip cycle coexists with stable sliding (II); beyond the fold no cycle (I).
     """
     x = branch.parameter
-    lo, hi = float(np.nanmin(x)), float(np.nanmax(x))
+    lo, hi = _limits(branch)
     h = branch.hopf
     fold = branch.first("fold")
     near = x[1] if x.size > 1 else h
@@ -42,11 +42,41 @@ def _regions(branch) -> list[tuple[float, float, int]]:
     return [(a, b, r) for a, b, r in spans if b > a]
 
 
-def plot_branch(branch, *, title: str | None = None, ax=None) -> Figure:
+def _limits(branch) -> tuple[float, float]:
+    lo, hi = branch.bounds
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        lo, hi = float(np.nanmin(branch.parameter)), float(np.nanmax(branch.parameter))
+    return float(lo), float(hi)
+
+
+def _draw(ax, branch) -> None:
+    x, amp, st = branch.parameter, branch.amplitude, branch.stable
+    # runs of equal stability, each joined to its neighbour
+    start = 0
+    for k in range(1, x.size + 1):
+        if k == x.size or st[k] != st[start]:
+            sl = slice(max(start - 1, 0), k)
+            ax.plot(x[sl], amp[sl], color="k", lw=1.6, ls="-" if st[start] else "--")
+            start = k
+    for kind, (mk, color, _) in _MARKERS.items():
+        pts = _points(branch, kind)
+        if pts:
+            px, py = zip(*pts, strict=True)
+            ax.plot(px, py, ls="none", marker=mk, color=color, ms=7, zorder=5)
+
+
+def _points(branch, kind: str) -> list[tuple[float, float]]:
+    if kind == "hopf":
+        return [(branch.hopf, 0.0)]
+    return [(e["parameter"], e["amplitude"]) for e in branch.events.get(kind, [])]
+
+
+def plot_branch(branch, *, title: str | None = None, ax=None, inset: bool = True) -> Figure:
     """Peak-to-peak torsion amplitude over the parameter: stable solid, unstable dashed.
 
     Special points are marked; the parameter axis is shaded by the region of the map
-    of creep groan that the branch implies (I white, II green, III yellow).
+    of creep groan that the branch implies (I white, II green, III yellow). With
+    ``inset``, a zoom on the fold and the grazing point.
     """
     if ax is None:
         fig = Figure(figsize=(7.5, 4.4), layout="constrained")
@@ -55,27 +85,12 @@ def plot_branch(branch, *, title: str | None = None, ax=None) -> Figure:
         fig = ax.figure
     for a, b, r in _regions(branch):
         ax.axvspan(a, b, color=REGION_COLORS[r][0], alpha=0.45, lw=0)
-    x, amp, st = branch.parameter, branch.amplitude, branch.stable
-    # draw runs of equal stability, each joined to its neighbour
-    start = 0
-    for k in range(1, x.size + 1):
-        if k == x.size or st[k] != st[start]:
-            sl = slice(max(start - 1, 0), k)
-            ax.plot(x[sl], amp[sl], color="k", lw=1.6, ls="-" if st[start] else "--")
-            start = k
-    handles = []
-    for kind, (mk, color, label) in _MARKERS.items():
-        if kind == "hopf":
-            pts = [(branch.hopf, 0.0)]
-        else:
-            pts = [(e["parameter"], e["amplitude"]) for e in branch.events.get(kind, [])]
-        if not pts:
-            continue
-        px, py = zip(*pts, strict=True)
-        ax.plot(px, py, ls="none", marker=mk, color=color, ms=7, zorder=5)
-        handles.append(
-            ax.plot([], [], ls="none", marker=mk, color=color, label=label)[0]
-        )  # fmt: skip
+    _draw(ax, branch)
+    handles = [
+        ax.plot([], [], ls="none", marker=mk, color=color, label=label)[0]
+        for kind, (mk, color, label) in _MARKERS.items()
+        if _points(branch, kind)
+    ]
     handles.append(ax.plot([], [], color="k", lw=1.6, label="stable orbit")[0])
     handles.append(ax.plot([], [], color="k", lw=1.6, ls="--", label="unstable orbit")[0])
     regions = sorted({r for _, _, r in _regions(branch)})
@@ -87,8 +102,55 @@ def plot_branch(branch, *, title: str | None = None, ax=None) -> Figure:
     ax.set_xlabel(f"{branch.parameter_name.replace('_', ' ')} [{unit}]")
     ax.set_ylabel("torsion amplitude, peak-to-peak [rad]")
     ax.set_ylim(bottom=0.0)
-    ax.set_xlim(float(np.nanmin(x)), float(np.nanmax(x)))
+    ax.set_xlim(*_limits(branch))
+    if inset and np.isfinite(branch.first("fold")):
+        _inset(ax, branch)
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
     held = ", ".join(f"{k} {v:g}" for k, v in branch.fixed.items())
     ax.set_title(title or f"{branch.model_name}: periodic orbits ({held})")
+    return fig
+
+
+def _inset(ax, branch) -> None:
+    """A zoom on the turn of the branch: the fold and the grazing point."""
+    ev = [e for k in ("fold", "grazing") for e in branch.events.get(k, [])]
+    px = np.array([e["parameter"] for e in ev])
+    py = np.array([e["amplitude"] for e in ev])
+    lo, hi = _limits(branch)
+    width = max(np.ptp(px), 1e-3 * abs(px.mean())) * 4.0
+    x0, x1 = px.min() - 0.3 * width, px.max() + 0.7 * width
+    sel = (branch.parameter >= x0) & (branch.parameter <= x1)
+    ys = np.concatenate([py, branch.amplitude[sel]])
+    y0, y1 = ys.min(), ys.max()
+    pad = 0.15 * max(y1 - y0, 1e-3 * y1)
+    sub = ax.inset_axes([0.12, 0.42, 0.3, 0.4])
+    for a, b, r in _regions(branch):
+        sub.axvspan(a, b, color=REGION_COLORS[r][0], alpha=0.45, lw=0)
+    _draw(sub, branch)
+    sub.set_xlim(max(x0, lo), min(x1, hi))
+    sub.set_ylim(y0 - pad, y1 + pad)
+    sub.tick_params(labelsize=7)
+    sub.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    sub.yaxis.get_offset_text().set_fontsize(7)
+    ax.indicate_inset_zoom(sub, edgecolor="0.4")
+
+
+def plot_boundary_curve(curve, *, title: str | None = None, ax=None) -> Figure:
+    """A boundary curve over the speed (the Hopf curve beside the I/II one)."""
+    if ax is None:
+        fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    ax.plot(curve.speed, curve.hopf, color="#c62828", lw=1.8, label="II/III boundary (Hopf)")
+    if curve.boundary == "I/II":
+        ax.plot(
+            curve.speed, curve.load, color="#1565c0", lw=1.8, ls="--", marker=".",
+            label="I/II boundary (fold of periodic orbits)",
+        )  # fmt: skip
+    ax.set_xlabel("speed [rad/s]")
+    ax.set_ylabel(f"{curve.load_kind.replace('_', ' ')} [{curve.unit}]")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=8)
+    ax.set_title(title or f"{curve.model_name}: {curve.boundary} boundary by continuation")
     return fig

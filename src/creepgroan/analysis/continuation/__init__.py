@@ -7,7 +7,8 @@
 * :mod:`.driver`: pseudo-arclength continuation from the Hopf point;
 * :mod:`.events`: folds, period doubling, torus and grazing from test functions;
 * :mod:`.result`: :class:`Branch` (``summary()``, ``to_dataset()``, ``plot()``);
-* :mod:`.api`: :func:`continuation`, the library face of ``creepgroan continuation``.
+* :mod:`.api`: :func:`continuation`, the library face of ``creepgroan continuation``;
+* :mod:`.twoparam`: the I/II (fold) and II/III (Hopf) boundary curves over the speed.
 """
 
 from creepgroan.analysis.continuation.api import continuation
@@ -15,5 +16,19 @@ from creepgroan.analysis.continuation.driver import ContinuationSettings
 from creepgroan.analysis.continuation.family import Family
 from creepgroan.analysis.continuation.orbit import Orbit
 from creepgroan.analysis.continuation.result import Branch
+from creepgroan.analysis.continuation.twoparam import (
+    BoundaryCurve,
+    boundary_curve,
+    continuation_boundaries,
+)
 
-__all__ = ["Branch", "ContinuationSettings", "Family", "Orbit", "continuation"]
+__all__ = [
+    "BoundaryCurve",
+    "Branch",
+    "ContinuationSettings",
+    "Family",
+    "Orbit",
+    "boundary_curve",
+    "continuation",
+    "continuation_boundaries",
+]

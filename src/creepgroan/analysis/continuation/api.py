@@ -96,6 +96,7 @@ def continuation(
                 for k, v in events.items()},
         fixed=fixed,
         model_name=model.name,
+        bounds=(float(lo), float(hi)),
         seconds=time.perf_counter() - t0,
     )  # fmt: skip
 

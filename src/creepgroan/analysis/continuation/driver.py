@@ -55,17 +55,22 @@ class ContinuationSettings:
     grazing_level : float
         Grazing: the least sliding velocity reaches this fraction of ``r Omega0``.
         (With the bristle law the "stick" phase creeps at a small positive speed.)
+    initial_intervals : int
+        Intervals of the first period mesh (then adapted).
+    stop_at_fold : bool
+        End the branch two orbits after its first fold (the boundary curves).
     """
 
     rtol: float = 1e-8
     start_amplitude: float = 0.05
     step: float = 0.05
     min_step: float = 1e-5
-    max_step: float = 0.5
+    max_step: float = 0.15
     max_points: int = 400
     max_period_ratio: float = 20.0
     grazing_level: float = 0.0
     initial_intervals: int = 160
+    stop_at_fold: bool = False
 
     def __post_init__(self) -> None:
         if not 1e-13 <= self.rtol <= 1e-3:
@@ -244,24 +249,43 @@ def hopf_start(family: Family, p_h: float, settings: ContinuationSettings):
     tau = np.linspace(0.0, 1.0, settings.initial_intervals + 1)
     sh = Shooter(family, scale, period, p_h if p_h != 0 else 1.0, settings.rtol, tau)
     q_re = np.real(v) / scale
-    u_eq = y_eq / scale
-    guess = _averaging_guess(family, p_h, amp)
-    p0 = guess if guess is not None else p_h
-    x0 = sh.pack(y_eq + amp * np.real(v), period, p0)
-
-    phase = sh.phase_row(x0)
-    amp_row = np.zeros(sh.n + 2)
-    amp_row[: sh.n] = q_re / (q_re @ q_re) / amp
-
-    def fun(x):
-        g, jac, fl, sysc = sh.periodicity(x)
-        extra = np.array([phase @ (x - x0), amp_row[: sh.n] @ (x[: sh.n] - u_eq) - 1.0])
-        return np.concatenate([g, extra]), np.vstack([jac, phase, amp_row]), (fl, sysc, jac)
-
-    x = _solve_adapting(sh, fun, x0)
+    x = None
+    for _ in range(4):
+        guess = _averaging_guess(family, p_h, amp)
+        p0 = guess if guess is not None else p_h
+        x0 = sh.pack(y_eq + amp * np.real(v), period, p0)
+        x = _solve_adapting(sh, _start_equations(sh, x0, q_re, amp), x0)
+        if x is not None:
+            break
+        amp *= 0.5  # closer to the Hopf point, where the linear guess is better
+        sh.tau = tau
     if x is None:
         raise SolverError("continuation", "the first orbit beside the Hopf point did not converge")
     return sh, x, lam, v
+
+
+def _start_equations(sh: Shooter, x0: np.ndarray, q_re: np.ndarray, amp: float):
+    """Periodicity, phase, and the amplitude ``amp`` along ``Re(v)`` about steady sliding."""
+    phase = sh.phase_row(x0)
+    n = sh.n
+
+    def u_eq(x):
+        return sh.family.equilibrium(x[n + 1] * sh.p_ref) / sh.scale
+
+    def fun(x):
+        g, jac, fl, sysc = sh.periodicity(x)
+        dx = 1e-7 * max(abs(x[n + 1]), 1e-12)
+        shifted = x.copy()
+        shifted[n + 1] += dx
+        ueq = u_eq(x)
+        du = (u_eq(shifted) - ueq) / dx
+        row = np.zeros(n + 2)
+        row[:n] = q_re / (q_re @ q_re) / amp
+        row[n + 1] = -(row[:n] @ du)
+        extra = np.array([phase @ (x - x0), row[:n] @ (x[:n] - ueq) - 1.0])
+        return np.concatenate([g, extra]), np.vstack([jac, phase, row]), (fl, sysc, jac)
+
+    return fun
 
 
 def _solve_adapting(sh: Shooter, fun, x0, max_adapt: int = 8):
@@ -329,9 +353,22 @@ def continue_orbits(
         if progress is not None:
             progress(len(points), settings.max_points)
         if not lo <= p <= hi:
+            end = _step(sh, prev, ds, settings, at=hi if p > hi else lo)
+            points.pop()
+            if end is not None:
+                x, pjac, fl, sysc, _ = end
+                y0, period, p = sh.unpack(x)
+                t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
+                s = prev.arclength + float(np.linalg.norm(x - prev.x))
+                points.append(Point(x, t, s, make_orbit(p, period, y0, sh.tau, fl, sysc)))
             break
         if period > settings.max_period_ratio * sh.period_ref:
             break
+        if settings.stop_at_fold and len(points) > 3:
+            n = sh.n
+            signs = [q.tangent[n + 1] for q in points[-3:]]
+            if signs[0] * signs[-1] < 0 and signs[1] * signs[-1] > 0:
+                break
         if orbit.amplitude < 0.5 * points[0].orbit.amplitude and len(points) > 3:
             break  # back at a Hopf point
         ds = min(settings.max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5)))
@@ -339,10 +376,16 @@ def continue_orbits(
     return points, (p_h, lam), events, sh
 
 
-def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings):
+def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, at=None):
+    """One predictor-corrector step (``at``: instead, the orbit at that parameter value)."""
     x_pred = prev.x + ds * prev.tangent
     phase = sh.phase_row(prev.x)
     t_prev = prev.tangent
+    if at is not None:
+        frac = (at / sh.p_ref - prev.x[-1]) / (ds * prev.tangent[-1])
+        x_pred = prev.x + frac * ds * prev.tangent
+        t_prev = np.zeros_like(prev.x)
+        t_prev[-1] = 1.0
 
     def fun(x):
         g, jac, fl, sysc = sh.periodicity(x)

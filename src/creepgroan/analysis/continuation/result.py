@@ -46,6 +46,8 @@ class Branch:
     fixed : dict
         The operating values held (``speed`` [rad/s], ``pressure`` [bar] or ``normal_force`` [N]).
     model_name : str
+    bounds : tuple of float
+        The parameter range asked for.
     seconds : float
         Wall time of the continuation.
     """
@@ -64,6 +66,7 @@ class Branch:
     events: dict = field(default_factory=dict)
     fixed: dict = field(default_factory=dict)
     model_name: str = ""
+    bounds: tuple[float, float] = (float("nan"), float("nan"))
     seconds: float = float("nan")
 
     def first(self, kind: str) -> float:
@@ -144,6 +147,7 @@ class Branch:
                 "period_doubling": self.first("period_doubling"),
                 "torus": self.first("torus"),
                 "hopf_frequency": self.hopf_frequency,
+                "range": np.asarray(self.bounds, dtype=float),
                 **{f"fixed_{k}": float(v) for k, v in self.fixed.items()},
             }
         )
