@@ -169,3 +169,27 @@ def test_boundary_curves_are_the_hopf_roots_and_the_bisected_cycle_boundary(one_
     assert np.all(i_ii.load < ii_iii.load)  # region II lies between them
     ds = i_ii.to_dataset()
     assert ds.boundary_12.attrs["units"] == "bar" and ds.attrs["method"] == "continuation"
+
+
+def test_sensitivities_are_the_derivatives_of_the_discrete_flow(one_dof):
+    # internal numerical differentiation: the kernel's columns against central differences
+    # of the same discrete map (mesh fixed) on the nonlinear bristle system
+    fam = Family.of(one_dof, "pressure", speed=SPEED)
+    p, dp = 2.7, 1e-5
+    sysc = fam.system(p)
+    y_eq = fam.equilibrium(p)
+    y0 = y_eq + np.array([4e-4, 0.0, 0.0])
+    scale = sysc.typical_scales()
+    tau = np.linspace(0, 1, 161)
+    fl = flow(sysc, y0, 0.0276, tau, scale, shifted=fam.system(p + 1e-7), dp=1e-7)
+    n = y0.size
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1e-6 * scale[j]
+        fd = (flow(sysc, y0 + e, 0.0276, tau, scale, False).end
+              - flow(sysc, y0 - e, 0.0276, tau, scale, False).end) / (2 * e[j])  # fmt: skip
+        assert np.allclose(fl.sensitivity[:, j], fd, rtol=1e-5, atol=1e-7 * np.abs(fd).max())
+    up = flow(fam.system(p + dp), y0, 0.0276, tau, scale, False).end
+    down = flow(fam.system(p - dp), y0, 0.0276, tau, scale, False).end
+    fd = (up - down) / (2 * dp)
+    assert np.allclose(fl.sensitivity[:, n + 1], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())

@@ -253,8 +253,8 @@ def _warm_orbits() -> None:
     n = y0.size
     tau = np.linspace(0.0, 1.0, 5)
     flow_kernel(
-        *system.packed, y0, 1e-3, tau, system.typical_scales(), True, np.empty((5, n)),
-        np.empty((4, 3, n)), np.empty((n, n + 1)), np.empty(4),
+        *system.packed, y0, 1e-3, tau, system.typical_scales(), True, system.packed[0], 1.0,
+        np.empty((5, n)), np.empty((4, 3, n)), np.empty((n, n + 2)), np.empty(4),
     )  # fmt: skip
 
 

@@ -13,8 +13,10 @@ differentiation): with the converged stages ``Z`` of a step of size ``h = T dtau
 
 where ``J`` is the block diagonal of the Jacobians at the stages and ``F`` the
 stacked stage rates; ``dy_(n+1) = dy_n + dZ_3`` (the method is stiffly accurate).
-The columns are the monodromy matrix (``dy_n`` = the identity at ``tau = 0``) and
-the derivative with respect to the period. Per interval it also returns the
+The columns are the monodromy matrix (``dy_n`` = the identity at ``tau = 0``), the
+derivative with respect to the period and the one with respect to a parameter of the
+system (its ``F`` term is then ``h (A x I) df/dp``, ``df/dp`` from a second packed
+system at ``p + dp``). Per interval it also returns the
 embedded third-order error estimate of Hairer & Wanner (the one of
 :mod:`scipy.integrate.Radau`), scaled by ``scale``, so the caller can refine the
 mesh where it exceeds one.
@@ -104,8 +106,9 @@ def _lu_solve(lu, piv, b):
 
 @njit(cache=True, error_model="numpy")
 def flow_kernel(
-    sf, si, y0, period, tau, scale, sensitivities, nodes_out, stages_out, sens_out, err_out
-):
+    sf, si, y0, period, tau, scale, sensitivities, sf_dp, dp, nodes_out, stages_out, sens_out,
+    err_out,
+):  # fmt: skip
     """Integrate ``dy/dtau = T f(y)`` over the mesh ``tau`` (see the module docstring).
 
     Parameters
@@ -122,12 +125,18 @@ def flow_kernel(
         (or where they stall at round-off), the error estimate is measured in it.
     sensitivities : bool
         Propagate the derivatives (False: the orbit only).
+    sf_dp : ndarray
+        The packed data of the system at the parameter plus ``dp`` (same layout ``si``):
+        the derivative of ``f`` with respect to the parameter is the difference quotient
+        of the two right-hand sides at each stage.
+    dp : float
+        That parameter step.
     nodes_out : ndarray (M + 1, n)
         States at the mesh points.
     stages_out : ndarray (M, 3, n)
         States at the stages (``tau_k + c_i dtau_k``).
-    sens_out : ndarray (n, n + 1)
-        ``[dy(1)/dy0 | dy(1)/dT]``.
+    sens_out : ndarray (n, n + 2)
+        ``[dy(1)/dy0 | dy(1)/dT | dy(1)/dp]``.
     err_out : ndarray (M,)
         Scaled error estimate of each interval.
 
@@ -138,7 +147,8 @@ def flow_kernel(
     """
     n = y0.shape[0]
     ns = 3 * n
-    ncol = n + 1
+    ncol = n + 2
+    fp = np.zeros((3, n))
     m_int = tau.shape[0] - 1
     y = y0.copy()
     z = np.zeros((3, n))
@@ -257,6 +267,9 @@ def flow_kernel(
                     ytmp[j] = y[j] + z[i, j]
                 rhs(0.0, ytmp, sf, si, fz[i])
                 jacobian(0.0, ytmp, sf, si, jz[i])
+                rhs(0.0, ytmp, sf_dp, si, fp[i])
+                for a in range(n):
+                    fp[i, a] = (fp[i, a] - fz[i, a]) / dp
                 for a in range(n):
                     for q in range(3):
                         coef = h * RADAU_A[i, q]
@@ -275,9 +288,12 @@ def flow_kernel(
                             acc += coef * s
                         rhs_s[i * n + a, c] = acc
                     tcol = 0.0
+                    pcol = 0.0
                     for q in range(3):
                         tcol += dtau * RADAU_A[i, q] * fz[q, a]
+                        pcol += h * RADAU_A[i, q] * fp[q, a]
                     rhs_s[i * n + a, n] += tcol
+                    rhs_s[i * n + a, n + 1] += pcol
             if not _lu(mat, piv):
                 return k + 1
             _lu_solve(mat, piv, rhs_s)

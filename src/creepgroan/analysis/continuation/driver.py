@@ -122,18 +122,16 @@ class Shooter:
         tau = self.tau if tau is None else tau
         y0, period, p = self.unpack(x)
         sysc = self.system(p)
-        fl = flow(sysc, y0, period, tau, self.scale)
+        dp = 1e-7 * max(abs(p), 1e-12)
+        fl = flow(sysc, y0, period, tau, self.scale, shifted=self.system(p + dp), dp=dp)
         self.evaluations += 1
         s = self.scale
+        n = self.n
         g = (fl.end - y0) / s
-        jac = np.empty((self.n, self.n + 2))
-        phi = fl.sensitivity[:, :-1]
-        jac[:, : self.n] = phi * (s[None, :] / s[:, None]) - np.eye(self.n)
-        jac[:, self.n] = fl.sensitivity[:, -1] * self.period_ref / s
-        dp = 1e-7 * max(abs(p), 1e-12)
-        fl2 = flow(self.system(p + dp), y0, period, tau, self.scale, sensitivities=False)
-        self.evaluations += 1
-        jac[:, self.n + 1] = (fl2.end - fl.end) / dp * self.p_ref / s
+        jac = np.empty((n, n + 2))
+        jac[:, :n] = fl.sensitivity[:, :n] * (s[None, :] / s[:, None]) - np.eye(n)
+        jac[:, n] = fl.sensitivity[:, n] * self.period_ref / s
+        jac[:, n + 1] = fl.sensitivity[:, n + 1] * self.p_ref / s
         return g, jac, fl, sysc
 
     def phase_row(self, x_ref: np.ndarray) -> np.ndarray:

@@ -37,8 +37,14 @@ class Flow:
     kinks: np.ndarray
 
 
-def flow(system, y0, period: float, tau, scale, sensitivities: bool = True) -> Flow:
-    """``y(T)`` from ``y0`` over the mesh ``tau`` (and ``[Phi | dy/dT]``)."""
+def flow(
+    system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0
+) -> Flow:
+    """``y(T)`` from ``y0`` over the mesh ``tau`` (and ``[Phi | dy/dT | dy/dp]``).
+
+    ``shifted``: the system at the parameter plus ``dp`` (default: ``system`` itself,
+    so the last column is zero).
+    """
     ensure_compiled(("orbits",))
     y0 = np.ascontiguousarray(y0, dtype=float)
     n = y0.size
@@ -46,11 +52,14 @@ def flow(system, y0, period: float, tau, scale, sensitivities: bool = True) -> F
     m = tau.size - 1
     nodes = np.empty((m + 1, n))
     stages = np.empty((m, 3, n))
-    sens = np.empty((n, n + 1))
+    sens = np.empty((n, n + 2))
+    shifted = system if shifted is None else shifted
+    if not np.array_equal(shifted.packed[1], system.packed[1]):
+        raise SolverError("orbit", "the shifted system has another layout")
     err = np.empty(m)
     status = flow_kernel(
         *system.packed, y0, float(period), tau, np.ascontiguousarray(scale, dtype=float),
-        bool(sensitivities), nodes, stages, sens, err,
+        bool(sensitivities), shifted.packed[0], float(dp), nodes, stages, sens, err,
     )  # fmt: skip
     if status != 0:
         where = "a non-finite state" if status < 0 else f"no convergence in interval {status - 1}"
@@ -214,7 +223,7 @@ def orbit_measures(system, fl: Flow, tau: np.ndarray) -> tuple[float, float]:
 
 
 def make_orbit(p, period, y0, tau, fl: Flow, system) -> Orbit:
-    phi = fl.sensitivity[:, :-1]
+    phi = fl.sensitivity[:, : fl.sensitivity.shape[0]]
     mult = np.linalg.eigvals(phi)
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
     trivial = mult[int(np.argmin(np.abs(mult - 1.0)))]
