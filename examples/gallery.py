@@ -21,10 +21,12 @@ from creepgroan.analysis import (
     ramp_experiment,
 )
 from creepgroan.analysis.averaging import SlipOscillator, averaging_sweep
+from creepgroan.analysis.continuation import continuation
 from creepgroan.friction import Bristle, Coulomb
 from creepgroan.plot.averaging import plot_analytic_boundary, plot_slip_amplitude_orders
 from creepgroan.plot.basin import plot_basin
 from creepgroan.plot.bifurcation import plot_bifurcation
+from creepgroan.plot.continuation import plot_bifurcation_with_branch
 from creepgroan.plot.friction import plot_friction_curves
 from creepgroan.plot.maps import plot_map
 from creepgroan.plot.simulation import plot_phase_portrait, plot_time_histories
@@ -65,6 +67,12 @@ def main(out: Path) -> None:
         model = cg.load_preset("idealized-brake", [f"friction.stribeck_exponent={alpha}"])
         bif = bifurcation(model, speeds=np.geomspace(0.005, 1.2, 48), pressures=8.0)
         save(plot_bifurcation(bif), f"fig-3.13-bifurcation-alpha{alpha}.png")
+        if alpha == 1:
+            # the same with the continued branch: the unstable cycle from the Hopf point
+            # to the fold, where it meets the stable stick-slip cycle (the I/II boundary)
+            branch = continuation(model, "speed", 0.005, 1.2, pressure=8.0)
+            save(plot_bifurcation_with_branch(bif, branch), "fig-3.13-continuation-alpha1.png")
+            save(branch.plot(), "continuation-speed-branch.png")
 
     # Fig. 3.14 / 3.23 / 4.9: maps of creep groan (1-DOF and 2-DOF)
     grid = MapGrid.linspace((0.05, 1.0, 48), (0.0, 12.0, 48), "pressure")

@@ -154,3 +154,27 @@ def plot_boundary_curve(curve, *, title: str | None = None, ax=None) -> Figure:
     ax.legend(fontsize=8)
     ax.set_title(title or f"{curve.model_name}: {curve.boundary} boundary by continuation")
     return fig
+
+
+def plot_bifurcation_with_branch(ds, branch, *, title: str | None = None) -> Figure:
+    """The bifurcation diagram of simulations (thesis Fig. 3.13) with the continued branch.
+
+    ``ds`` from :func:`creepgroan.analysis.bifurcation.bifurcation` along the same
+    parameter: its stick-slip amplitudes (dots, from simulations started in stick) and the
+    branch's orbits (stable solid, unstable dashed, special points marked) share the
+    amplitude axis.
+    """
+    from creepgroan.plot.bifurcation import plot_bifurcation
+
+    fig = plot_bifurcation(ds, title=title)
+    amp_ax = fig.axes[1]
+    _draw(amp_ax, branch)
+    handles = [
+        amp_ax.plot([], [], ls="none", marker=mk, color=color, label=label)[0]
+        for kind, (mk, color, label) in _MARKERS.items()
+        if _points(branch, kind)
+    ]
+    handles.append(amp_ax.plot([], [], color="k", lw=1.6, label="stable orbit")[0])
+    handles.append(amp_ax.plot([], [], color="k", lw=1.6, ls="--", label="unstable orbit")[0])
+    amp_ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.12, 1.0), fontsize=8)
+    return fig

@@ -401,6 +401,6 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
             if sol is None:
                 return None
             x, pjac, fl, sysc = sol
-    except SolverError:
+    except (SolverError, ParameterError):  # no convergence, or outside the admissible inputs
         return None
     return x, pjac, fl, sysc, iters
