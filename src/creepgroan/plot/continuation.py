@@ -176,5 +176,7 @@ def plot_bifurcation_with_branch(ds, branch, *, title: str | None = None) -> Fig
     ]
     handles.append(amp_ax.plot([], [], color="k", lw=1.6, label="stable orbit")[0])
     handles.append(amp_ax.plot([], [], color="k", lw=1.6, ls="--", label="unstable orbit")[0])
-    amp_ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.12, 1.0), fontsize=8)
+    amp_ax.legend(
+        handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=8
+    )
     return fig

@@ -250,7 +250,7 @@ def flow_kernel(
                 if not math.isfinite(dnorm):
                     return -1
                 # converged, or stalled at round-off
-                if dnorm < 1e-13 or (dnorm < 1e-9 and dnorm > 0.5 * d_old):
+                if dnorm < 1e-13 or (dnorm < 1e-11 and dnorm > 0.5 * d_old):
                     converged = True
                     break
                 if dnorm > 2.0 * d_old:

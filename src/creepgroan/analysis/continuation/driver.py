@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from creepgroan.analysis.averaging import SlipOscillator, averaged_friction
-from creepgroan.analysis.continuation.events import locate_events
+from creepgroan.analysis.continuation.events import fold_of, locate_events
 from creepgroan.analysis.continuation.family import Family
 from creepgroan.analysis.continuation.orbit import (
     Orbit,
@@ -232,6 +232,22 @@ def _averaging_guess(family: Family, p_h: float, amplitude: float) -> float | No
     return None
 
 
+def orbit_scales(sysc, speed: float) -> np.ndarray:
+    """Typical magnitudes of the states for the scaled unknowns and the mesh's errors.
+
+    The integrators' ``typical_scales`` give each rate the size it would have if the whole
+    static deflection oscillated, far more than the rates of a cycle at creep speed under
+    a high load; here the rates are capped at twice the sliding speed (shaft: the motor
+    speed), so that the orbit's rates weigh in the norms like its positions.
+    """
+    scale = sysc.typical_scales().copy()
+    mech = sysc.mechanics
+    m = mech.n_positions
+    scale[m] = min(scale[m], 2.0 * speed)
+    scale[m + 1 : 2 * m] = np.minimum(scale[m + 1 : 2 * m], 2.0 * speed * mech.radius)
+    return scale
+
+
 def hopf_start(family: Family, p_h: float, settings: ContinuationSettings):
     """The first orbits: the Hopf point itself and a corrected small orbit beside it."""
     lam, v = hopf_mode(family, p_h)
@@ -243,7 +259,7 @@ def hopf_start(family: Family, p_h: float, settings: ContinuationSettings):
     w, _ = family.operating(p_h)
     amp = settings.start_amplitude * w / omega
     y_eq = family.equilibrium(p_h)
-    scale = sysc.typical_scales()
+    scale = orbit_scales(sysc, w)
     tau = np.linspace(0.0, 1.0, settings.initial_intervals + 1)
     sh = Shooter(family, scale, period, p_h if p_h != 0 else 1.0, settings.rtol, tau)
     q_re = np.real(v) / scale
@@ -323,13 +339,18 @@ def continue_orbits(
             f"steady sliding changes stability nowhere in {family.parameter} = {lo:g}..{hi:g}: "
             "no Hopf point to start from; widen the range",
         )
-    sh, start, lam, _ = hopf_start(family, p_h, settings)
+    sh, start, lam, v = hopf_start(family, p_h, settings)
     x, pjac, fl, sysc = start
     y0, period, p = sh.unpack(x)
     t = _tangent(np.vstack([pjac, sh.phase_row(x)]), None)
-    # away from the Hopf point: the amplitude grows
-    x_h = sh.pack(family.equilibrium(p_h), 2 * math.pi / abs(lam.imag), p_h)
-    if float(t @ (x - x_h)) < 0:
+    # away from the Hopf point: the amplitude along Re(v) about steady sliding grows
+    q_re = np.real(v) / sh.scale
+
+    def amplitude(xx):
+        return q_re @ (xx[: sh.n] - family.equilibrium(xx[-1] * sh.p_ref) / sh.scale)
+
+    eps = 1e-3 * settings.step
+    if amplitude(x + eps * t) < amplitude(x - eps * t):
         t = -t
     points = [Point(x, t, 0.0, make_orbit(p, period, y0, sh.tau, fl, sysc))]
     ds = settings.step
@@ -371,7 +392,47 @@ def continue_orbits(
             break  # back at a Hopf point
         ds = min(settings.max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5)))
     events = locate_events(sh, points, settings)
+    events["fold"] = [_refine_fold(sh, points, ev, settings) for ev in events["fold"]]
     return points, (p_h, lam), events, sh
+
+
+def _refine_fold(sh: Shooter, points: list[Point], ev: dict, settings, rounds: int = 6) -> dict:
+    """The fold between orbits ``k`` and ``k + 1`` by bisecting the step from orbit ``k``.
+
+    Each round corrects the orbit at half the remaining arclength from the last orbit
+    before the fold; the sign of the tangent's parameter component says on which side
+    it lies. The fold is then the extremum of the parabola through the three orbits
+    closest to it.
+    """
+    k = int(ev["index"])
+    n = sh.n
+    left, right = points[k], points[k + 1]
+    ds = float(np.linalg.norm(right.x - left.x))
+    sign = np.sign(left.tangent[n + 1])
+    found = [left, right]
+    for _ in range(rounds):
+        ds *= 0.5
+        nxt = _step(sh, left, ds, settings)
+        if nxt is None:
+            break
+        x, pjac, fl, sysc, _ = nxt
+        y0, period, p = sh.unpack(x)
+        t = _tangent(np.vstack([pjac, sh.phase_row(x)]), left.tangent)
+        pt = Point(x, t, left.arclength + ds, make_orbit(p, period, y0, sh.tau, fl, sysc))
+        found.append(pt)
+        if np.sign(t[n + 1]) == sign:
+            left = pt
+        else:
+            right = pt
+            ds = float(right.arclength - left.arclength)
+    if len(found) < 3:
+        return ev
+    # the bracketing pair and the orbit nearest to it
+    rest = [q for q in found if q is not left and q is not right]
+    mid = 0.5 * (left.arclength + right.arclength)
+    third = min(rest, key=lambda q: abs(q.arclength - mid))
+    trio = sorted([left, right, third], key=lambda q: q.arclength)
+    return {**fold_of(trio), "index": k}
 
 
 def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, at=None):
@@ -395,12 +456,16 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
         if sol is None:
             return None
         x, _, (fl, sysc, pjac), iters = sol
+        if at is None and float(np.linalg.norm(x - x_pred)) > 0.5 * ds:
+            return None  # the corrector ran off to another part of the branch
         if needs_adapting(sh.tau, fl, sh.rtol):
             sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
             sol = _solve_adapting(sh, fun, x)
             if sol is None:
                 return None
             x, pjac, fl, sysc = sol
+            if at is None and float(np.linalg.norm(x - x_pred)) > 0.5 * ds:
+                return None
     except (SolverError, ParameterError):  # no convergence, or outside the admissible inputs
         return None
     return x, pjac, fl, sysc, iters

@@ -42,18 +42,21 @@ def _zero(fa: float, fb: float) -> float:
 def _fold_at(points, k: int) -> dict:
     """Fold between orbits ``k`` and ``k + 1``: the extremum of the parabola p(s)."""
     lo = max(0, min(k - 1 if k + 2 >= len(points) else k, len(points) - 3))
-    idx = [lo, lo + 1, lo + 2]
-    s = np.array([points[i].arclength for i in idx])
+    return {**fold_of(points[lo : lo + 3]), "index": k}
+
+
+def fold_of(trio) -> dict:
+    """The extremum of the parabola ``p(s)`` through three orbits (arclength ``s``)."""
+    s = np.array([q.arclength for q in trio])
     out = {}
     for name in ("parameter", "period", "amplitude"):
-        vals = np.array([getattr(points[i].orbit, name) for i in idx])
+        vals = np.array([getattr(q.orbit, name) for q in trio])
         out[name] = np.polyfit(s - s[1], vals, 2)
     c = out["parameter"]
     s_star = -c[1] / (2 * c[0]) if c[0] != 0 else 0.0
     s_star = float(np.clip(s_star, s[0] - s[1], s[2] - s[1]))
     res = {name: float(np.polyval(cf, s_star)) for name, cf in out.items()}
     res["arclength"] = float(s[1] + s_star)
-    res["index"] = k
     return res
 
 
