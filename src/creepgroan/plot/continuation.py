@@ -106,8 +106,7 @@ def plot_branch(branch, *, title: str | None = None, ax=None, inset: bool = True
     if inset and np.isfinite(branch.first("fold")):
         _inset(ax, branch)
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
-    held = ", ".join(f"{k} {v:g}" for k, v in branch.fixed.items())
-    ax.set_title(title or f"{branch.model_name}: periodic orbits ({held})")
+    ax.set_title(title or f"{branch.model_name}: periodic orbits ({branch.held()})")
     return fig
 
 
@@ -169,6 +168,8 @@ def plot_bifurcation_with_branch(ds, branch, *, title: str | None = None) -> Fig
     fig = plot_bifurcation(ds, title=title)
     amp_ax = fig.axes[1]
     _draw(amp_ax, branch)
+    top = max(amp_ax.get_ylim()[1], float(np.nanmax(branch.amplitude)))
+    amp_ax.set_ylim(0.0, 1.08 * top)
     handles = [
         amp_ax.plot([], [], ls="none", marker=mk, color=color, label=label)[0]
         for kind, (mk, color, label) in _MARKERS.items()

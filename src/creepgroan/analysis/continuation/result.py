@@ -69,6 +69,11 @@ class Branch:
     bounds: tuple[float, float] = (float("nan"), float("nan"))
     seconds: float = float("nan")
 
+    def held(self) -> str:
+        """The operating values held, with their units (``speed 0.2 rad/s``)."""
+        units = {"speed": "rad/s", "pressure": "bar", "normal_force": "N"}
+        return ", ".join(f"{k} {v:g} {units.get(k, '')}".strip() for k, v in self.fixed.items())
+
     def first(self, kind: str) -> float:
         """Parameter value of the first special point ``kind`` (NaN where absent)."""
         if kind == "hopf":
@@ -78,7 +83,7 @@ class Branch:
 
     def summary(self) -> str:
         """What ``creepgroan continuation`` prints."""
-        held = ", ".join(f"{k} {v:g}" for k, v in self.fixed.items())
+        held = self.held()
         unit = f" {self.unit}"
         lines = [
             f"branch of periodic orbits along {self.parameter_name}"
