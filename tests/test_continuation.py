@@ -193,3 +193,19 @@ def test_sensitivities_are_the_derivatives_of_the_discrete_flow(one_dof):
     down = flow(fam.system(p - dp), y0, 0.0276, tau, scale, False).end
     fd = (up - down) / (2 * dp)
     assert np.allclose(fl.sensitivity[:, n + 1], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+
+
+def test_a_model_file_key_as_the_parameter(one_dof):
+    # continue in the shaft damping at 2.5 bar: the Hopf damping is the one whose
+    # critical normal force (eigenvalue root along the load) is 2.5 bar
+    settings = ContinuationSettings(max_points=4)
+    b = continuation(
+        one_dof, "shaft.damping", 1.0, 3.0, speed=SPEED, pressure=2.5, settings=settings
+    )
+    assert b.fixed == {"speed": SPEED, "pressure": 2.5} and b.unit == "SI"
+    model = resolve_model("idealized-brake", ["model.type=one-dof", f"shaft.damping={b.hopf!r}"])
+    n_c = critical_normal_force(model, SPEED)
+    assert abs(n_c / (2.5 * BAR * one_dof.pressure_area) - 1) < 1e-8
+    # less damping than at the Hopf point: steady sliding is unstable, the cycle born
+    # there is unstable and lives on the stable (more damped) side
+    assert np.all(b.parameter[1:] > b.hopf) and not b.stable[1:].any()
