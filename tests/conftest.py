@@ -11,3 +11,86 @@ import creepgroan.cli.main
 def cli():
     """The command line's entry point: ``cli(argv) -> exit code``, as ``creepgroan argv``."""
     return creepgroan.cli.main.main
+
+
+# ----------------------------------------------------------------------------------------
+# A real browser: the distribution's headless Chromium, driven by selenium
+# ----------------------------------------------------------------------------------------
+
+_BROWSER_SKIPS: list[str] = []
+
+
+def browser_paths() -> tuple[str, str] | None:
+    """(chromium, chromedriver) as installed by apt-get, or None."""
+    import shutil
+
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    driver = shutil.which("chromedriver")
+    return (chromium, driver) if chromium and driver else None
+
+
+def _no_browser(why: str):
+    import os
+
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(f"CI=true and {why}: the browser tests must run in CI (.ci/run installs it)")
+    _BROWSER_SKIPS.append(why)
+    pytest.skip(f"NO BROWSER: {why}")
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """A headless Chromium (selenium WebDriver) with the DevTools performance log on.
+
+    Skipped loudly without ``chromium`` and ``chromedriver``; with ``CI=true`` their absence
+    fails the test instead.
+    """
+    paths = browser_paths()
+    if paths is None:
+        _no_browser("chromium and chromedriver are not installed (apt-get install chromium "
+                    "chromium-driver)")  # fmt: skip
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        _no_browser("selenium is not installed (pip install -e '.[test]')")
+    options = webdriver.ChromeOptions()
+    options.binary_location = paths[0]
+    for arg in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        "--window-size=1400,1100",
+        f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}",
+    ):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=paths[1]), options=options)
+    driver.set_page_load_timeout(60)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+@pytest.fixture(scope="session")
+def screenshot_dir():
+    """Where the browser tests leave their screenshots for a person to look at."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "out" / "screenshots"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _BROWSER_SKIPS:
+        bar = "!" * 78
+        terminalreporter.write_line(bar, red=True, bold=True)
+        terminalreporter.write_line(
+            f"BROWSER TESTS SKIPPED ({len(_BROWSER_SKIPS)}): {_BROWSER_SKIPS[0]}",
+            red=True,
+            bold=True,
+        )
+        terminalreporter.write_line(bar, red=True, bold=True)

@@ -1,0 +1,191 @@
+"""``creepgroan report``: the study file, the computed report, the HTML in a real browser.
+
+The small study here (a 6 x 6 map, one measured point, a short run) keeps the suite fast;
+``examples/studies/idealized-rig.toml`` is the full chapter.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+
+from creepgroan.analysis.stability import max_real_eigenvalues
+from creepgroan.errors import ParameterError
+from creepgroan.io.presets import load_preset
+from creepgroan.report import build as report_build
+from creepgroan.report import build_report, load_study, loads_study
+
+STUDY = """
+[study]
+title = "small idealized study"
+description = "a test <study> & its map"
+
+[model]
+file = "idealized-brake"
+
+[map]
+speed = [0.1, 0.8, 6]
+pressure = [1.0, 10.0, 6]
+
+[measured]
+points = "points.csv"
+
+[[bifurcation]]
+sweep = "pressure"
+values = [1.0, 6.0, 4]
+speed = 0.2
+
+[[points]]
+label = "groan"
+speed = 0.2
+pressure = 9.0
+duration = 0.4
+sample_rate = 4000
+"""
+
+POINTS = "boundary,speed [rad/s],pressure [bar],ramp,source\nII/III,0.2,3.2,pressure,test\n"
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    (d / "points.csv").write_text(POINTS)
+    (d / "study.toml").write_text(STUDY)
+    calls = []
+    report = build_report(
+        load_study(d / "study.toml"),
+        command_line="creepgroan report study.toml --out r.html",
+        progress=lambda done, total: calls.append((done, total)),
+    )
+    out = d / "report.html"
+    out.write_text(report.html, encoding="utf-8")
+    return report, out, calls
+
+
+def test_critical_point_is_where_steady_sliding_loses_stability(small):
+    """The table's p_c23 is a root of the largest real eigenvalue (an independent routine)."""
+    report, _, _ = small
+    (cp,) = report.critical_points
+    assert cp.point.measured == 3.2
+    model = load_preset("idealized-brake")
+    forces = model.pressure_to_force(np.array([cp.model * 0.99, cp.model * 1.01]))
+    below, above = max_real_eigenvalues(model.structure.mechanics(), model.friction, 0.2, forces)
+    assert below < 0 < above
+    assert cp.error == pytest.approx((cp.model - 3.2) / 3.2)
+
+
+def test_map_and_marked_point_agree_with_physics(small):
+    report, _, calls = small
+    ds = report.maps["study model"]
+    assert ds.region.shape == (6, 6)
+    # the map's II/III boundary at 0.2 rad/s brackets the table's value between grid lines
+    cp = report.critical_points[0]
+    loads = ds.pressure.values
+    line = ds.sel(speed=0.24, method="nearest")
+    assert set(line.region.values[loads > 1.5 * cp.model].tolist()) <= {3}
+    # stick-slip at the marked point: near the shaft's torsional eigenfrequency (36 Hz)
+    model = load_preset("idealized-brake")
+    f_shaft = math.sqrt(model.structure.shaft.stiffness / model.structure.shaft.inertia)
+    run = report.simulations["groan"]
+    half = run.isel(time=slice(run.sizes["time"] // 2, None))
+    assert 0.05 < float(half.stick.mean()) < 0.95
+    html = report.html
+    freq = float(
+        html.split('dominant frequency of the torsion rate [Hz]</td><td class="num">')[1].split(
+            "<"
+        )[0]
+    )
+    assert freq == pytest.approx(f_shaft / (2 * math.pi), rel=0.1)
+    # progress: counted up to the total, never down
+    assert calls[-1][0] == calls[-1][1]
+    assert all(b[0] >= a[0] for a, b in itertools.pairwise(calls))
+
+
+def test_html_is_self_contained_and_escaped(small):
+    report, _, _ = small
+    html = report.html
+    assert "Content-Security-Policy" in html and "default-src 'none'" in html
+    for attr in ('src="http', 'href="http', 'src="//', "<script", "<link"):
+        assert attr not in html
+    assert "a test &lt;study&gt; &amp; its map" in html
+    for ident in (
+        "map-0",
+        "critical-points-table",
+        "bifurcation-0",
+        "point-0-time",
+        "point-0-phase",
+        "point-0-spectrum",
+        "parameters-table",
+        "provenance-table",
+    ):
+        assert f'id="{ident}"' in html, ident  # fmt: skip
+    assert "creepgroan report study.toml --out r.html" in html
+    assert "[friction]" in html and "bristle_stiffness" in html  # model TOML and parameters
+
+
+def test_continuation_section_only_where_the_module_exists(tmp_path, monkeypatch):
+    text = '[model]\nfile = "idealized-brake"\n[continuation]\nparameter = "shaft.damping"\n'
+    study = loads_study(text, tmp_path / "s.toml")
+    monkeypatch.setattr(report_build, "continuation_available", lambda: False)
+    report = build_report(study)
+    assert "continuation" not in report.sections
+    assert "creepgroan.analysis.continuation not installed" in report.html
+
+
+@pytest.mark.parametrize(
+    ("text", "where", "what"),
+    [
+        ('[model]\nfile = "idealized-brake"\n[mapp]\n', "[mapp]", "unknown section"),
+        ("[study]\ntitle = 'x'\n", "[model] file", "required"),
+        ('[model]\nfile = "idealized-brake"\n[map]\nspeed = [1, 0.5, 4]\npressure = [0, 1, 3]\n',
+         "[map] speed", "stop > start"),
+        ('[model]\nfile = "idealized-brake"\n[[points]]\nspeed = 0.2\n', "[[points]] 1",
+         "pressure"),
+        ('[model]\nfile = "idealized-brake"\n[measured]\npoints = "nope.csv"\n',
+         "[measured] points", "no such file"),
+    ],
+)  # fmt: skip
+def test_bad_study_is_located(tmp_path, text, where, what):
+    with pytest.raises(ParameterError) as err:
+        loads_study(text, tmp_path / "s.toml")
+    assert where in str(err.value) and what in str(err.value)
+
+
+def test_cli_bad_study_exits_2_and_leaves_no_file(tmp_path, cli, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text('[model]\nfile = "idealized-brak"\n')
+    out = tmp_path / "r.html"
+    assert cli(["report", str(study), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert list(tmp_path.iterdir()) == [study]
+
+
+def test_report_in_headless_chromium_makes_no_request(small, browser, screenshot_dir):
+    """The file opened in Chromium: the map drawn, the table found, no network request."""
+    from selenium.webdriver.common.by import By
+
+    _, path, _ = small
+    browser.get_log("performance")  # drop earlier entries
+    browser.get(path.as_uri())
+    img = browser.find_element(By.CSS_SELECTOR, "#map-0 img")
+    assert (
+        browser.execute_script("return arguments[0].complete && arguments[0].naturalWidth", img)
+        > 300
+    )
+    rows = browser.find_elements(By.CSS_SELECTOR, "#critical-points-table tbody tr")
+    assert len(rows) == 1 and "p_c23" in rows[0].text
+    browser.save_screenshot(str(screenshot_dir / "report.png"))
+    urls = []
+    for entry in browser.get_log("performance"):
+        msg = json.loads(entry["message"])["message"]
+        if msg["method"] == "Network.requestWillBeSent":
+            urls.append(msg["params"]["request"]["url"])
+    assert path.as_uri() in urls, "the performance log missed the page's own request"
+    # the browser's own pages (chrome://) are not the document's
+    remote = [u for u in urls if u.split(":")[0] not in ("file", "data", "chrome")]
+    assert remote == []
