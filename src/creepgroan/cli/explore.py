@@ -65,5 +65,6 @@ def run(args) -> int:
             "--host/--port", f"cannot listen on {args.host}:{port}: {exc.strerror or exc}"
         ) from None
     except KeyboardInterrupt:
-        print("explore: stopped", file=sys.stderr, flush=True)
+        pass  # the server's own loop usually takes it; either way a clean stop
+    print("explore: stopped", file=sys.stderr, flush=True)
     return 0

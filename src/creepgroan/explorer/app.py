@@ -8,6 +8,8 @@ in the element ``#error``.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import plotly.graph_objects as go
 from dash import Dash, Input, Output, State, dcc, html, no_update
@@ -51,14 +53,14 @@ def map_figure(ds, stage: str) -> go.Figure:
     names = np.vectorize(lambda k: REGION_NAMES.get(int(k), "?"))(region)
     fig.add_trace(
         go.Heatmap(
-            x=speed,
-            y=load,
-            z=region,
+            x=speed.tolist(),
+            y=load.tolist(),
+            z=region.tolist(),
             zmin=-0.5,
             zmax=4.5,
             colorscale=_colorscale(),
             showscale=False,
-            customdata=names,
+            customdata=names.tolist(),
             hovertemplate="speed %{x:.3g} rad/s<br>pressure %{y:.3g} bar<br>region %{customdata}"
             "<extra></extra>",
             name="regions",
@@ -66,8 +68,8 @@ def map_figure(ds, stage: str) -> go.Figure:
     )
     fig.add_trace(
         go.Scatter(
-            x=speed,
-            y=ds["boundary_23"].values,
+            x=speed.tolist(),
+            y=ds["boundary_23"].values.tolist(),
             name="II/III boundary",
             line={"color": "#c62828"},
             hoverinfo="skip",
@@ -75,8 +77,8 @@ def map_figure(ds, stage: str) -> go.Figure:
     )
     fig.add_trace(
         go.Scatter(
-            x=speed,
-            y=ds["boundary_12"].values,
+            x=speed.tolist(),
+            y=ds["boundary_12"].values.tolist(),
             name="I/II boundary",
             line={"color": "#1565c0", "dash": "dash"},
             hoverinfo="skip",
@@ -100,10 +102,11 @@ def map_figure(ds, stage: str) -> go.Figure:
 def point_figure(run) -> go.Figure:
     """Time history, phase portrait and spectrum of one cell's run."""
     ds = run.dataset
-    t = ds["time"].values
-    angle = ds["torsion_angle"].values
-    rate = ds["torsion_rate"].values
-    half = t.size // 2
+    # plain lists: the figure's data are read back as numbers by the page and the tests
+    t = ds["time"].values.tolist()
+    angle = ds["torsion_angle"].values.tolist()
+    rate = ds["torsion_rate"].values.tolist()
+    half = len(t) // 2
     fig = make_subplots(
         rows=1,
         cols=3,
@@ -116,8 +119,8 @@ def point_figure(run) -> go.Figure:
     keep = run.frequency <= 300.0
     fig.add_trace(
         go.Scatter(
-            x=run.frequency[keep],
-            y=run.amplitude[keep],
+            x=run.frequency[keep].tolist(),
+            y=run.amplitude[keep].tolist(),
             name="torsion rate amplitude",
             line={"width": 1},
         ),
@@ -154,7 +157,7 @@ def _inputs(explorer: Explorer) -> list:
                         type="text",
                         value="" if v is None else f"{v:.6g}",
                         disabled=not have[p.name],
-                        debounce=True,
+                        debounce=False,
                         size="10",
                     ),
                 ],
@@ -233,7 +236,7 @@ def make_app(explorer: Explorer) -> Dash:
             text = f"map {s.generation}: done"
         else:
             text = f"map {s.generation}: {s.stage} map, {s.done} of {s.total} speed lines"
-        key = f"{s.generation}:{s.shown_stage}"
+        key = str(s.version)
         figure = no_update
         if s.dataset is not None and key != shown:
             figure = map_figure(s.dataset, s.shown_stage)
@@ -274,6 +277,8 @@ def make_app(explorer: Explorer) -> Dash:
 def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, *, ready=None) -> None:
     """Serve ``explorer``'s page until interrupted (Ctrl-C, or SIGTERM as an interrupt).
 
+    Returns when interrupted (the server's loop ends quietly on the interrupt).
+
     Parameters
     ----------
     explorer : Explorer
@@ -285,6 +290,7 @@ def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, *, ready=N
         ``ready(url)`` once the socket listens (the URL has the real port).
     """
     app = make_app(explorer)
+    logging.getLogger("werkzeug").setLevel(logging.WARNING)  # no line per request
     server = make_server(host, port, app.server, threaded=True)
     shown = f"[{host}]" if ":" in host else host
     url = f"http://{shown}:{server.server_port}/"

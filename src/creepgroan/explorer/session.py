@@ -10,6 +10,7 @@ applied as the command line's ``--set`` overrides, so a bad value raises the sam
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import tomllib
@@ -65,6 +66,7 @@ class MapState:
     dataset: xr.Dataset | None = None
     shown_stage: str = ""
     error: str = ""
+    version: int = 0  # counts the finished maps (coarse and fine) of every generation
 
 
 @dataclass
@@ -72,7 +74,7 @@ class PointRun:
     """A run at one cell and what the page plots of it."""
 
     speed: float
-    load: float
+    pressure: float
     dataset: xr.Dataset
     frequency: np.ndarray
     amplitude: np.ndarray
@@ -201,6 +203,7 @@ class Explorer:
                 stage="coarse",
                 dataset=self.state.dataset,
                 shown_stage=self.state.shown_stage,
+                version=self.state.version,
             )
         self._stop = threading.Event()
         self._thread = threading.Thread(
@@ -247,6 +250,7 @@ class Explorer:
                 if self.state.generation != gen:
                     return
                 self.state.dataset, self.state.shown_stage = ds, stage
+                self.state.version += 1
                 self.state.stage = "done" if stage == "fine" else "fine"
                 if stage == "coarse":
                     self.state.done, self.state.total = 0, len(self.grids["fine"].speeds)
@@ -254,9 +258,7 @@ class Explorer:
     def snapshot(self) -> MapState:
         with self._lock:
             s = self.state
-            return MapState(
-                s.generation, s.stage, s.done, s.total, s.dataset, s.shown_stage, s.error
-            )
+            return dataclasses.replace(s)
 
     # -- a cell --------------------------------------------------------------------------
 
