@@ -39,6 +39,9 @@ test: $(STAMP)
 	$(BIN)/lint-imports
 	@# Compile the kernels once, one process per group, before the test processes need them.
 	$(BIN)/creepgroan warmup
+	@command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1 || \
+	    echo "!!!!!!!! NO BROWSER: chromium + chromedriver missing, the browser tests of" \
+	         "report and explore are SKIPPED (apt-get install chromium chromium-driver) !!!!!!!!"
 	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 format: $(STAMP)

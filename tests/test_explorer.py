@@ -213,3 +213,22 @@ def test_parameters_are_set_as_the_model_file_says_and_download_as_toml():
 def test_port_out_of_range_is_refused(cli, capsys):
     assert cli(["explore", "idealized-brake", "--port", "70000"]) == 2
     assert capsys.readouterr().err.startswith("error: --port:")
+
+
+def test_help_loads_no_web_library():
+    """``--help`` lists ``explore`` and ``report`` without importing Dash or Plotly (start-up
+    of the light commands)."""
+    code = (
+        "import contextlib, io, sys\n"
+        "from creepgroan.cli.main import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "    try:\n"
+        "        main(['--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "assert 'explore' in out.getvalue() and 'report' in out.getvalue()\n"
+        "print(','.join(m for m in ('dash', 'plotly', 'flask', 'selenium') if m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == ""
