@@ -189,3 +189,41 @@ def test_report_in_headless_chromium_makes_no_request(small, browser, screenshot
     # the browser's own pages (chrome://) are not the document's
     remote = [u for u in urls if u.split(":")[0] not in ("file", "data", "chrome")]
     assert remote == []
+
+
+def test_frf_and_identification_sections_recover_synthetic_truth(tmp_path):
+    """[frf]: two modes of known frequency and damping come back in the modes table;
+    [identification]: the record of a model against that same model differs by nothing."""
+    from creepgroan.io.frf_dataset import frf_dataset
+    from creepgroan.io.frf_files import write_uff58
+    from creepgroan.io.netcdf import write_netcdf
+    from creepgroan.models.serialize import dump_model
+    from creepgroan.simulation import simulate
+
+    f = np.arange(5.0, 800.0, 0.5)
+    s = 2j * np.pi * f
+    truth = [(100.0, 0.02), (300.0, 0.01)]  # [Hz], damping ratio
+    h = 0
+    for fn, zeta in truth:
+        wn = 2 * math.pi * fn
+        h = h + 0.05 * s / (s * s + 2 * zeta * wn * s + wn**2)
+    write_uff58(tmp_path / "hammer.uff", frf_dataset(f, h))
+    model = load_preset("idealized-brake")
+    (tmp_path / "identified.toml").write_text(dump_model(model))
+    write_netcdf(simulate(model, 0.1, sample_rate=4000), tmp_path / "record.nc")
+    text = (
+        '[model]\nfile = "idealized-brake"\n[frf]\nfile = "hammer.uff"\nmodes = 2\n'
+        '[identification]\nrecord = "record.nc"\nmodel = "identified.toml"\n'
+    )
+    report = build_report(loads_study(text, tmp_path / "s.toml"))
+    assert {"frf", "identification"} <= set(report.sections)
+    table = report.html.split('id="frf-modes"')[1].split("</table>")[0]
+    cells = [c.split("<")[0] for c in table.split('<td class="num">')[1:]]
+    rows = [cells[i : i + 6] for i in range(0, len(cells), 6)]
+    assert len(rows) == 2
+    for row, (fn, zeta) in zip(rows, truth, strict=True):
+        assert float(row[1]) == pytest.approx(fn, rel=1e-3)
+        assert float(row[2]) == pytest.approx(zeta, rel=1e-2)
+    ident = report.html.split('id="identified"')[1].split("</table>")[0]
+    assert "+0.0 %" in ident and "%" not in ident.replace("+0.0 %", "")
+    assert 'id="identification-fit"' in report.html
