@@ -227,3 +227,40 @@ def test_frf_and_identification_sections_recover_synthetic_truth(tmp_path):
     ident = report.html.split('id="identified"')[1].split("</table>")[0]
     assert "+0.0 %" in ident and "%" not in ident.replace("+0.0 %", "")
     assert 'id="identification-fit"' in report.html
+
+
+def test_continuation_section_calls_the_module_where_it_exists(tmp_path, monkeypatch):
+    """With a stand-in module: the section's keys reach continuation(model, ...) as they are."""
+    import sys
+    import types
+
+    import xarray as xr
+
+    seen = {}
+
+    class Branch:
+        def summary(self):
+            return "branch: 3 orbits"
+
+        def to_dataset(self):
+            return xr.Dataset(
+                {"amplitude": ("speed", [0.0, 1.0, 2.0])}, coords={"speed": [1, 2, 3]}
+            )
+
+    def continuation(model, **kwargs):
+        seen.update(kwargs, name=model.name)
+        return Branch()
+
+    fake = types.ModuleType(report_build.CONTINUATION_MODULE)
+    fake.continuation = continuation
+    monkeypatch.setitem(sys.modules, report_build.CONTINUATION_MODULE, fake)
+    monkeypatch.setattr(report_build, "continuation_available", lambda: True)
+    text = (
+        '[model]\nfile = "idealized-brake"\n'
+        '[continuation]\nparameter = "speed"\nlo = 0.1\nhi = 0.6\npressure = 8.0\n'
+    )
+    report = build_report(loads_study(text, tmp_path / "s.toml"))
+    assert seen == {"parameter": "speed", "lo": 0.1, "hi": 0.6, "pressure": 8.0,
+                    "name": "idealized-brake"}  # fmt: skip
+    assert "continuation" in report.sections and "branch: 3 orbits" in report.html
+    assert 'id="continuation-plot"' in report.html

@@ -491,6 +491,8 @@ def _identification_section(study: Study, model: BrakeModel) -> str:
 
 
 def _continuation_section(study: Study, model: BrakeModel) -> str:
+    """``continuation(model, **section)`` of :data:`CONTINUATION_MODULE`: its summary, its
+    picture (``plot()``, else every curve of ``to_dataset()``)."""
     from creepgroan.plot.study import plot_curves
 
     module = importlib.import_module(CONTINUATION_MODULE)
@@ -500,12 +502,19 @@ def _continuation_section(study: Study, model: BrakeModel) -> str:
             f'<p class="note">{escape(CONTINUATION_MODULE)} offers no continuation() '
             "function; the request was not run.</p>"
         )
-    result = func(model, **study.continuation)
-    ds = result.to_dataset() if hasattr(result, "to_dataset") else result
+    try:
+        result = func(model, **study.continuation)
+    except TypeError as exc:
+        raise ParameterError(f"{study.path}: [continuation]", str(exc)) from None
     text = result.summary() if hasattr(result, "summary") else ""
     body = f"<pre>{escape(text)}</pre>" if text else ""
-    if isinstance(ds, xr.Dataset):
-        body += figure_html(plot_curves(ds), "continuation", "continuation-plot")
+    if hasattr(result, "plot"):
+        fig = result.plot()
+    else:
+        ds = result.to_dataset() if hasattr(result, "to_dataset") else result
+        fig = plot_curves(ds) if isinstance(ds, xr.Dataset) else None
+    if fig is not None:
+        body += figure_html(fig, "continuation", "continuation-plot")
     return body
 
 
