@@ -178,6 +178,18 @@ def test_a_bad_value_shows_the_cli_error_and_the_app_keeps_running(
     assert page.find_element("id", "error").text == ""
 
 
+def test_the_download_is_the_current_model_as_a_model_file(page):
+    _type(page, "in-delta_mu", "0.015")
+    page.find_element("id", "apply").click()
+    _wait(page, lambda d: _map_done(d, 4))
+    page.find_element("id", "download-button").click()
+    path = page.download_dir / "idealized-brake-explored.toml"
+    _wait(page, lambda d: path.is_file() and path.stat().st_size > 0, timeout=30)
+    model = loads_model(path.read_text(), "downloaded")
+    assert model.structure.shaft.damping == 2.0  # the last good value of the page
+    assert model.friction.mu_static - model.friction.mu_dynamic == pytest.approx(0.015)
+
+
 def test_sigterm_ends_the_server_cleanly(server):
     proc, _ = server
     code, err, left = _stop(proc, signal.SIGTERM)
