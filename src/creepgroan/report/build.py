@@ -341,7 +341,8 @@ def build_report(
             for name, v in b.held.items():
                 kwargs[key[name]] = v
             ds = bifurcation(model, **kwargs)
-            held = ", ".join(f"{k.replace('_', ' ')} {v:g}" for k, v in b.held.items())
+            units = {"speed": "rad/s", "pressure": "bar", "normal_force": "N"}
+            held = ", ".join(f"{k.replace('_', ' ')} {v:g} {units[k]}" for k, v in b.held.items())
             caption = f"{b.label}: along {b.sweep.replace('_', ' ')}" + (
                 f" at {held}" if held else ""
             )
