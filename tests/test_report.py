@@ -264,3 +264,17 @@ def test_continuation_section_calls_the_module_where_it_exists(tmp_path, monkeyp
                     "name": "idealized-brake"}  # fmt: skip
     assert "continuation" in report.sections and "branch: 3 orbits" in report.html
     assert 'id="continuation-plot"' in report.html
+
+
+def test_cli_writes_the_report_and_records_its_command_line(tmp_path, cli, capsys, monkeypatch):
+    study = tmp_path / "s.toml"
+    study.write_text('[study]\ntitle = "parameters only"\n[model]\nfile = "idealized-brake"\n')
+    out = tmp_path / "r.html"
+    argv = ["report", str(study), "--out", str(out)]
+    monkeypatch.setattr("sys.argv", ["creepgroan", *argv])
+    assert cli(argv) == 0
+    printed = capsys.readouterr().out
+    assert "report: parameters only" in printed and f"wrote {out}" in printed
+    html = out.read_text(encoding="utf-8")
+    assert f"creepgroan report {study} --out {out}" in html
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html", "s.toml"]
