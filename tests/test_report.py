@@ -278,3 +278,16 @@ def test_cli_writes_the_report_and_records_its_command_line(tmp_path, cli, capsy
     html = out.read_text(encoding="utf-8")
     assert f"creepgroan report {study} --out {out}" in html
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html", "s.toml"]
+
+
+def test_a_missing_browser_fails_in_ci_and_skips_loudly_elsewhere(monkeypatch):
+    import conftest
+
+    monkeypatch.setattr(conftest, "_BROWSER_SKIPS", [])
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="CI=true"):
+        conftest._no_browser("no chromium")
+    monkeypatch.delenv("CI")
+    with pytest.raises(pytest.skip.Exception, match="NO BROWSER: no chromium"):
+        conftest._no_browser("no chromium")
+    assert conftest._BROWSER_SKIPS == ["no chromium"]  # for the loud line at the end
