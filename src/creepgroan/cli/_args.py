@@ -4,8 +4,11 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import inspect
 import os
+import re
+import shlex
 import sys
 
 import numpy as np
@@ -209,3 +212,217 @@ def located(options):
         if head in flags:
             raise ParameterError(flags[head] + sep + rest, exc.what) from None
         raise
+
+
+# ----------------------------------------------------------------------------------------
+# Units on the command line: every command's quantity options, converted before it runs
+# ----------------------------------------------------------------------------------------
+
+#: Options that take a quantity (attribute -> kind of :data:`creepgroan.io.units.CLI_QUANTITIES`;
+#: a tuple: the value's dimension decides among them, see :func:`_kinds`).
+QUANTITY_OPTIONS: dict[str, str | tuple[str, ...]] = {
+    "speed": "speed",
+    "pressure": "pressure",
+    "normal_force": "normal_force",
+    "at": ("speed", "pressure", "normal_force"),
+    "envelope_speed": "speed",
+    "envelope_load": ("pressure", "normal_force"),
+}
+
+
+def _plain(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return text.strip().lower() == "none"
+    return True
+
+
+def _kinds(args, attribute: str) -> tuple[str, ...]:
+    kinds = QUANTITY_OPTIONS[attribute]
+    if attribute == "at":  # ramp: the held quantity is the one not ramped
+        ramped_speed = getattr(args, "speed", None) is not None
+        return ("pressure", "normal_force") if ramped_speed else ("speed",)
+    if attribute == "envelope_load":
+        return ("normal_force",) if getattr(args, "normal_force", None) else ("pressure",)
+    return kinds if isinstance(kinds, tuple) else (kinds,)
+
+
+def _wheel_radius(args):
+    """The model's wheel radius [m] (its file's ``[meta] wheel_radius``), or None."""
+    from creepgroan.io.presets import resolve_model
+    from creepgroan.io.units import wheel_radius_of
+
+    name = getattr(args, "model", None)
+    if not isinstance(name, str):
+        return None
+    return wheel_radius_of(resolve_model(name, getattr(args, "set", None) or ()).notes)
+
+
+def _converted(option: str, text: str, kinds, args) -> str:
+    from creepgroan.io.units import CLI_QUANTITIES, quantity
+
+    parts = text.split(":")
+    ends = parts[:2] if len(parts) == 3 else parts  # the N of A:B:N is a count
+    if all(_plain(p) for p in ends):
+        return text
+    if any(_plain(p) for p in ends):
+        raise ParameterError(
+            option,
+            f"give a unit on every value of {text!r} or on none "
+            '(e.g. "0.1 MPa:1.2 MPa:40"; a plain number is in the unit of the help)',
+        )
+    model = getattr(args, "model", "") or ""
+    radius = functools.cache(lambda: _wheel_radius(args))
+    out = []
+    for part in ends:
+        errors = []
+        for kind in kinds:
+            try:
+                value = quantity(part, kind, option, wheel_radius=radius, model=str(model))
+                break
+            except ParameterError as exc:
+                if "wheel radius" in exc.what:
+                    raise
+                errors.append(exc)
+        else:
+            if len(errors) == 1:
+                raise errors[0]
+            what = " or ".join(CLI_QUANTITIES[k].what for k in kinds)
+            allowed = "; ".join(CLI_QUANTITIES[k].allowed for k in kinds)
+            raise ParameterError(option, f'"{part}" is not {what} (allowed units: {allowed})')
+        out.append(format(value, ".15g"))
+    return ":".join(out + parts[len(ends) :])
+
+
+def quantities_to_numbers(args) -> None:
+    """Replace the quantity options given with units (``--pressure "0.9 MPa"``, ``--speed
+    "30 rpm"``, ``--speed "1.5 km/h"``, ranges ``"0.1 MPa:1.2 MPa:40"``) by plain numbers in
+    the units of the commands' help (bar, rad/s, N, s), in place, before the command runs.
+
+    A vehicle speed becomes the disk speed ``v / r_w`` with the model file's
+    ``[meta] wheel_radius``; a model without one is an error naming it.
+    """
+    for attribute in QUANTITY_OPTIONS:
+        text = getattr(args, attribute, None)
+        if isinstance(text, str):
+            option = "--" + attribute.replace("_", "-")
+            setattr(args, attribute, _converted(option, text, _kinds(args, attribute), args))
+
+
+def display_units(text: str | None, args) -> dict[str, tuple[str, float]]:
+    """``--units MPa,rpm``: the units of printed values and picture axes, as
+    ``{library unit: (shown unit, factor)}`` (``{"bar": ("MPa", 0.1)}``); empty when absent.
+
+    ``km/h`` shows a disk speed as the vehicle speed ``omega r_w`` (the model's
+    ``[meta] wheel_radius``).
+    """
+    from creepgroan.io.units import DISPLAY_UNITS
+
+    if text is None:
+        return {}
+    base = {"pressure": "bar", "speed": "rad/s"}
+    allowed = ", ".join(u for units in DISPLAY_UNITS.values() for u in units)
+    out: dict[str, tuple[str, float]] = {}
+    for item in (t.strip() for t in text.split(",")):
+        kind = next((k for k, units in DISPLAY_UNITS.items() if item in units), None)
+        if kind is None:
+            raise ParameterError(
+                "--units", f"unknown unit {item!r} (allowed: {allowed}; e.g. --units MPa,rpm)"
+            )
+        factor = DISPLAY_UNITS[kind][item]
+        if factor is None:
+            radius = _wheel_radius(args)
+            if radius is None:
+                raise ParameterError(
+                    "--units",
+                    "km/h needs the wheel radius, which the model does not give "
+                    '(add [meta] wheel_radius = "0.3 m" to the model file)',
+                )
+            factor = 3.6 * radius
+        if base[kind] in out:
+            raise ParameterError("--units", f"two units for a {kind} in {text!r}")
+        out[base[kind]] = (item, factor)
+    return out
+
+
+_NUMBER = r"(?<![\w.])(-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)(\s*)"
+
+
+def _shown_number(x: float, original: str) -> str:
+    mantissa = re.split("[eE]", original)[0]
+    digits = len(re.sub(r"\D", "", mantissa).lstrip("0")) or 1
+    return f"{x:.{max(3, digits)}g}"
+
+
+def printed_in_units(text: str, units: dict[str, tuple[str, float]]) -> str:
+    """``text`` with every ``<number> bar`` (and ``<number> rad/s`` of a speed: "speed" or
+    "Omega" shortly before it on the line) shown in ``units`` (see :func:`display_units`)."""
+    for unit, (shown, factor) in units.items():
+        if shown == unit:
+            continue
+        pattern = re.compile(_NUMBER + re.escape(unit) + r"(?![\w/^*²])")
+
+        def swap(m, factor=factor, shown=shown, unit=unit):
+            before = m.string[max(0, m.start() - 40) : m.start()].rsplit("\n", 1)[-1].lower()
+            if unit == "rad/s" and "speed" not in before and "omega" not in before:
+                return m[0]
+            return _shown_number(float(m[1]) * factor, m[1]) + m[2] + shown
+
+        text = pattern.sub(swap, text)
+    return text
+
+
+class _ShownInUnits:
+    """A text stream that writes what it is given through :func:`printed_in_units`."""
+
+    def __init__(self, stream, units) -> None:
+        self._stream = stream
+        self._units = units
+
+    def write(self, text: str) -> int:
+        self._stream.write(printed_in_units(text, self._units))
+        return len(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _model_toml(args) -> str | None:
+    from creepgroan.io.presets import resolve_model
+    from creepgroan.models.serialize import dump_model
+
+    name = getattr(args, "model", None)
+    if not isinstance(name, str):
+        return None
+    return dump_model(resolve_model(name, getattr(args, "set", None) or ()))
+
+
+def run_in_units(args, argv=None) -> int:
+    """Run the command ``args.run(args)`` with its quantity options converted to numbers
+    (:func:`quantities_to_numbers`), its command line (``argv``) and model known to the
+    result writers (:data:`creepgroan.io.netcdf.PROVENANCE`) and, with ``--units``, its
+    printed values and picture axes in those units."""
+    from creepgroan.io.netcdf import PROVENANCE
+
+    quantities_to_numbers(args)
+    units = display_units(getattr(args, "units", None), args)
+    words = sys.argv[1:] if argv is None else argv
+    line = " ".join(shlex.quote(str(w)) for w in ["creepgroan", *words])
+    token = PROVENANCE.set(
+        {"history": line, "model_toml": functools.cache(lambda: _model_toml(args))}
+    )
+    try:
+        if not units:
+            return args.run(args)
+        from creepgroan.plot.units import units_shown
+
+        stdout = sys.stdout
+        sys.stdout = _ShownInUnits(stdout, units)
+        try:
+            with units_shown(units):
+                return args.run(args)
+        finally:
+            sys.stdout = stdout
+    finally:
+        PROVENANCE.reset(token)

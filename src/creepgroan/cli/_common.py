@@ -31,8 +31,11 @@ from pathlib import Path
 from creepgroan.errors import ParameterError, Terminated
 from creepgroan.models import Schedule
 
-#: File name suffixes of each kind of output.
-NETCDF = (".nc", ".nc4")
+#: File name suffixes of each kind of output. A result (``--out``) is written by
+#: :func:`creepgroan.io.netcdf.write_netcdf` in the format of its suffix: NetCDF-4, CSV or
+#: MATLAB; any other suffix is refused before the work.
+NETCDF = (".nc", ".nc4", ".csv", ".mat")
+RESULTS = NETCDF
 PICTURES = (".png", ".pdf", ".svg")
 TOML = (".toml",)
 

@@ -45,6 +45,25 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: Commands without quantities (no ``--units``, no unit conversion).
+_NO_UNITS = ("presets", "warmup")
+
+
+def _add_units_option(parser: argparse.ArgumentParser) -> None:
+    """``--units`` on a command's parser (or on each of its subcommands' parsers)."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for action in subs:
+        for child in dict.fromkeys(action.choices.values()):
+            _add_units_option(child)
+    if not subs:
+        parser.add_argument(
+            "--units",
+            metavar="U,U",
+            help="units of printed values and picture axes: bar|MPa|kPa, rad/s|rpm|km/h "
+            "(e.g. MPa,rpm; km/h with the model file's [meta] wheel_radius)",
+        )
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports usage errors in the project's one-line form."""
 
@@ -125,7 +144,9 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     chosen = None if argv is None else _selected(argv)
     for name, module in COMMANDS.items():
         if argv is None or name == chosen:
-            importlib.import_module(module).add_parser(sub)
+            command = importlib.import_module(module).add_parser(sub)
+            if name not in _NO_UNITS:
+                _add_units_option(command)
         elif chosen is None:
             sub.add_parser(name, help=summary(name), add_help=False)
     return parser
@@ -162,7 +183,12 @@ def _main(argv: list[str] | None, stray: list[str] | None = None) -> int:
     try:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
-        code = int(args.run(args) or 0)
+        if args.command in _NO_UNITS:
+            code = int(args.run(args) or 0)
+        else:  # quantities with units become numbers, --units applies to what is shown
+            from creepgroan.cli._args import run_in_units
+
+            code = int(run_in_units(args, argv) or 0)
         for text in stray:
             print(text, file=sys.stderr)
         return code

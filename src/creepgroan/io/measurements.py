@@ -18,6 +18,11 @@ Formats (chosen by the file's suffix, or ``format=``):
   time-response function (function type 1) is a channel named by its ID line 1, unit from the
   ordinate units label, time from the abscissa. Frequency-domain functions (FRFs) are read by
   :func:`read_frf` into a Dataset on ``frequency``.
+* ``mat`` (``.mat``, MATLAB through scipy.io; v7.3 files are HDF5 and read as such): every
+  numeric vector is a channel named by its variable; units from a struct variable ``units``
+  (one text field per channel, as :func:`creepgroan.io.netcdf.write_mat` writes them) or
+  from a ``name_units`` text variable; the time axis is a ``time`` vector or a scalar
+  ``sample_rate`` [Hz] (and optionally ``start_time`` [s]).
 * ``netcdf`` (``.nc``): the project's own files (:func:`creepgroan.io.netcdf.read_netcdf`),
   every numeric variable on ``time`` with a ``units`` attribute.
 
@@ -45,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.io
 import xarray as xr
 
 from creepgroan.errors import ParameterError
@@ -83,6 +89,7 @@ FORMATS: dict[str, tuple[str, ...]] = {
     "hdf5": (".h5", ".hdf5", ".hdf"),
     "tdms": (".tdms",),
     "uff": (".uff", ".unv"),
+    "mat": (".mat",),
     "netcdf": (".nc", ".nc4"),
 }
 
@@ -478,6 +485,47 @@ def _read_uff(path: str) -> RawFile:
     return raw
 
 
+def _mat_text(value) -> str | None:
+    value = np.asarray(value)
+    if value.dtype.kind in "US" and value.size == 1:
+        return str(value.ravel()[0]).strip()
+    if value.dtype.kind == "O" and value.size == 1:
+        return _mat_text(value.ravel()[0])
+    return None
+
+
+def _read_mat(path: str) -> RawFile:
+    try:
+        data = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+    except NotImplementedError:  # a v7.3 file: HDF5 inside
+        raw = _read_hdf5(path)
+        raw.format = "mat"
+        return raw
+    except Exception as exc:  # scipy.io raises many kinds on a damaged file
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise ParameterError(path, f"not a readable MATLAB file ({reason})") from None
+    units = {}
+    table = data.get("units")
+    if table is not None and hasattr(table, "_fieldnames"):
+        units = {f: _mat_text(getattr(table, f)) for f in table._fieldnames}
+    raw = RawFile(path, "mat")
+    for key in ("sample_rate", "start_time"):
+        value = np.asarray(data.get(key, np.array([])))
+        if value.size == 1 and value.dtype.kind in "fiu":
+            raw.attrs[key] = float(value.ravel()[0])
+    for name, value in data.items():
+        if name.startswith("__") or name in ("units", "sample_rate", "start_time"):
+            continue
+        arr = np.asarray(value)
+        if arr.ndim != 1 or arr.size < 2 or arr.dtype.kind not in "fiub":
+            continue
+        unit = units.get(name) or _mat_text(data.get(f"{name}_units", np.array([])))
+        raw.channels[name] = RawChannel(name, arr.astype(float), unit)
+    if not raw.channels:
+        raise ParameterError(path, "no numeric vectors (channels) in the MATLAB file")
+    return raw
+
+
 def _read_netcdf(path: str) -> RawFile:
 
     ds = read_netcdf(path)
@@ -502,6 +550,7 @@ _READERS = {
     "hdf5": _read_hdf5,
     "tdms": _read_tdms,
     "uff": _read_uff,
+    "mat": _read_mat,
     "netcdf": _read_netcdf,
 }
 
@@ -557,7 +606,7 @@ def _time_axis(raw: RawFile, cmap: ChannelMap, selected: dict[str, RawChannel]):
         unit = spec.unit or channel.unit or "s"
         t = convert_values(channel.values, unit, "s", f"{where}: {channel.name}", "a time")
         return t, channel.name
-    if raw.format == "hdf5" and "sample_rate" in raw.attrs:
+    if raw.format in ("hdf5", "mat") and "sample_rate" in raw.attrs:
         fs = raw.attrs["sample_rate"]
         if not (math.isfinite(fs) and fs > 0):
             raise ParameterError(where, f"root attribute sample_rate must be > 0 Hz, got {fs!r}")

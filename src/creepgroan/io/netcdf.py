@@ -1,20 +1,71 @@
-"""Results as NetCDF, written atomically (temporary file, then rename)."""
+"""Results as files, written atomically (temporary file, then rename).
+
+:func:`write_netcdf` chooses the format by the file's suffix:
+
+* ``.nc``, ``.nc4`` (and any other): NetCDF-4 following the CF conventions 1.10: the global
+  attributes ``Conventions``, ``title``, ``history`` (when and by which command line the file
+  was made), ``date_created``, ``source`` (the creepgroan version) and the model as TOML
+  (``model_toml``) where the result has a model; ``units`` and ``long_name`` on every
+  variable; every numeric variable of more than :data:`COMPRESS_MIN` values compressed
+  (gzip with the shuffle filter, losslessly).
+* ``.csv``: one table, one column ``name [unit]`` per variable: a time series one row per
+  sample, a map in long form (one row per grid point, the coordinates as columns);
+  variables on other dimensions are left out and named in the ``#`` header lines, which also
+  hold the attributes. The rig-file reader (:mod:`creepgroan.io.measurements`) reads it back.
+* ``.mat``: MATLAB (scipy.io, format 5, compressed): every variable and coordinate as a
+  MATLAB variable (names made valid identifiers), with the structs ``units``,
+  ``long_names``, ``dims`` and ``attrs``.
+
+The command line and the model of the running command come from :data:`PROVENANCE`
+(set by the CLI); outside the CLI ``history`` is the interpreter's ``sys.argv``.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import datetime
 import gc
 import os
+import re
+import shlex
 import sys
 import uuid
 from pathlib import Path
 
 import numpy as np
+import scipy.io
 import xarray as xr
 
+from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 
 ENGINE = "h5netcdf"
+
+#: The conventions the NetCDF files follow.
+CONVENTIONS = "CF-1.10"
+
+#: Numeric variables with more values than this are compressed.
+COMPRESS_MIN = 1024
+
+#: What the running command knows of itself: ``{"history": command line, "model_toml":
+#: callable returning the model's TOML or None}`` (set by the CLI for one command).
+PROVENANCE: contextvars.ContextVar[dict | None] = contextvars.ContextVar(
+    "creepgroan_provenance", default=None
+)
+
+#: Units and long names of variables that do not say them themselves (by name).
+KNOWN: dict[str, tuple[str, str]] = {
+    "time": ("s", "time"),
+    "speed": ("rad/s", "motor speed Omega_0"),
+    "pressure": ("bar", "brake pressure"),
+    "normal_force": ("N", "normal force"),
+    "frequency": ("Hz", "frequency"),
+    "region": ("1", "region of the map of creep groan (1: I, 2: II, 3: III, 4: slip oscillation)"),
+    "mode": ("1", "mode number"),
+    "case": ("1", "case"),
+    "variant": ("1", "variant"),
+}
 
 
 def check_writable(path: str | Path, where: str = "out") -> Path:
@@ -42,6 +93,72 @@ def check_writable(path: str | Path, where: str = "out") -> Path:
     return path
 
 
+def _model_toml(ds: xr.Dataset) -> str | None:
+    for key in ("model_toml", "model"):
+        if isinstance(ds.attrs.get(key), str) and "[" in ds.attrs[key]:
+            return None  # the result carries it already
+    if any(str(k).startswith("model_toml.") for k in ds.attrs):
+        return None
+    source = (PROVENANCE.get() or {}).get("model_toml")
+    return source() if callable(source) else source
+
+
+def _history() -> str:
+    line = (PROVENANCE.get() or {}).get("history")
+    if line is None:
+        line = " ".join(shlex.quote(a) for a in sys.argv)
+    return line
+
+
+_MAP_AXES = ("speed", "pressure", "normal_force")
+
+
+def with_provenance(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with the CF attributes of the module docstring added (a copy; values kept).
+
+    Variables without ``units`` get them from :data:`KNOWN`, or ``"1"`` when they hold
+    flags, integers or text; without ``long_name``, their name in words. The map loads
+    (``pressure`` or ``normal_force`` beside the other) are made coordinates.
+    """
+    out = ds.copy()
+    for load in ("pressure", "normal_force"):
+        # on a map's axes (normal_force over pressure): a coordinate of the other load
+        var = out.data_vars.get(load)
+        if var is not None and var.ndim >= 1 and set(var.dims) <= set(_MAP_AXES):
+            out = out.set_coords(load)
+    now = datetime.datetime.now(datetime.UTC).replace(microsecond=0)
+    stamp = now.isoformat().replace("+00:00", "Z")
+    history = f"{stamp} {_history()}"
+    if ds.attrs.get("history"):
+        history = f"{ds.attrs['history']}\n{history}"
+    out.attrs.update(
+        {
+            "Conventions": CONVENTIONS,
+            "history": history,
+            "date_created": ds.attrs.get("date_created", stamp),
+            "source": f"creepgroan {__version__}",
+        }
+    )
+    out.attrs.setdefault("title", str(ds.attrs.get("model_name", "")) or "creepgroan result")
+    toml = _model_toml(ds)
+    if toml:
+        out.attrs["model_toml"] = toml
+    for name, var in out.variables.items():
+        known = KNOWN.get(str(name))
+        if "units" not in var.attrs and not _has_time_encoding(var):
+            if known is not None:
+                var.attrs["units"] = known[0]
+            elif var.dtype.kind in "biuUSO":
+                var.attrs["units"] = "1"
+        if "long_name" not in var.attrs:
+            var.attrs["long_name"] = known[1] if known else str(name).replace("_", " ")
+    return out
+
+
+def _has_time_encoding(var) -> bool:
+    return var.dtype.kind in "mM"
+
+
 def _encodable(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy()
     for name, var in ds.variables.items():
@@ -60,15 +177,120 @@ def _encodable(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
+def _compression(ds: xr.Dataset) -> dict:
+    return {
+        name: {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+        for name, var in ds.variables.items()
+        if var.dtype.kind in "fiub" and var.size > COMPRESS_MIN
+    }
+
+
+def _write_nc(ds: xr.Dataset, tmp: str) -> None:
+    ds = _encodable(with_provenance(ds))
+    ds.to_netcdf(tmp, engine=ENGINE, encoding=_compression(ds))
+
+
+def _column(name, var) -> str:
+    unit = var.attrs.get("units")
+    return f"{name} [{unit}]" if unit not in (None, "", "1") else str(name)
+
+
+def _attribute_lines(ds: xr.Dataset) -> list[str]:
+    lines = []
+    for key, value in ds.attrs.items():
+        text = str(value).replace("\r", "")
+        if "\n" in text:
+            lines.append(f"# {key}:")
+            lines.extend(f"#   {row}" for row in text.split("\n"))
+        else:
+            lines.append(f"# {key}: {text}")
+    return lines
+
+
+def _write_csv(ds: xr.Dataset, tmp: str) -> None:
+    ds = with_provenance(ds)
+    data = [n for n, v in ds.data_vars.items() if v.ndim >= 1 and v.dtype.kind in "fiub"]
+    if not data:
+        raise ParameterError(tmp, "nothing to write as CSV: the result has no array variables")
+    dims: tuple = ("time",) if "time" in ds.dims else ds[max(data, key=lambda n: ds[n].size)].dims
+    kept = [n for n in data if set(ds[n].dims) <= set(dims)]
+    left = [n for n in ds.data_vars if n not in kept]
+    table = ds[kept].to_dataframe().reset_index()
+    header = [_column(c, ds[c]) for c in table.columns]
+    lines = _attribute_lines(ds)
+    if left:
+        lines.append(f"# not in this table (other dimensions or text): {', '.join(map(str, left))}")
+    for col in table.columns:
+        if table[col].dtype == bool:
+            table[col] = table[col].astype(np.int8)
+    with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write("\n".join(lines) + "\n")
+        table.to_csv(fh, index=False, header=header, float_format="%.10g", lineterminator="\n")
+
+
+def _matlab_name(name: str, taken: set) -> str:
+    base = re.sub(r"\W", "_", str(name)).strip("_") or "x"
+    if not base[0].isalpha():
+        base = "x_" + base
+    base = base[:60]
+    out, k = base, 1
+    while out in taken:
+        k += 1
+        out = f"{base[:56]}_{k}"
+    taken.add(out)
+    return out
+
+
+def _matlab_value(values):
+    values = np.asarray(values)
+    if values.dtype == bool:
+        return values.astype(np.uint8)
+    if values.dtype.kind in "mM":
+        return values.astype(str)
+    if values.dtype.kind == "O":
+        return values.astype(str)
+    return values
+
+
+def _write_mat(ds: xr.Dataset, tmp: str) -> None:
+    ds = with_provenance(ds)
+    taken = {"units", "long_names", "dims", "attrs"}
+    out: dict = {}
+    units, long_names, dims = {}, {}, {}
+    for name, var in ds.variables.items():
+        key = _matlab_name(name, taken)
+        out[key] = _matlab_value(var.values)
+        units[key] = str(var.attrs.get("units", ""))
+        long_names[key] = str(var.attrs.get("long_name", ""))
+        dims[key] = ",".join(map(str, var.dims))
+    attrs, names = {}, set()
+    for k, v in ds.attrs.items():
+        value = v.item() if isinstance(v, np.generic) else v
+        if not isinstance(value, str | int | float | np.ndarray):
+            value = str(value)
+        attrs[_matlab_name(k, names)] = value
+    out.update(units=units, long_names=long_names, dims=dims, attrs=attrs)
+    with open(tmp, "wb") as fh:
+        scipy.io.savemat(fh, out, do_compression=True, long_field_names=True, oned_as="column")
+
+
+#: File suffix -> writer (anything else is NetCDF-4).
+WRITERS = {".csv": _write_csv, ".mat": _write_mat}
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
-    """Write ``ds`` to ``path`` atomically: a reader never sees a half-written file."""
+    """Write ``ds`` to ``path`` atomically: a reader never sees a half-written file.
+
+    The format follows the suffix (``.nc``, ``.csv``, ``.mat``; see the module docstring).
+    """
     path = check_writable(path)
+    write = WRITERS.get(path.suffix.lower(), _write_nc)
     # A fresh name beside the target, created with the usual permissions (umask applies).
     tmp = str(path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
     try:
         os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
         try:
-            _encodable(ds).to_netcdf(tmp, engine=ENGINE)
+            write(ds, tmp)
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):

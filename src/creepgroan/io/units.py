@@ -15,13 +15,26 @@ global pint settings are changed.
 from __future__ import annotations
 
 import functools
+import math
+import re
 from dataclasses import dataclass
 
 from creepgroan.errors import ParameterError
 from creepgroan.models import STRUCTURES
 from creepgroan.models.tables import SHAFT_TABLE
 
-__all__ = ["KEY_UNITS", "KeyUnit", "convert", "convert_key", "unit_registry"]
+__all__ = [
+    "CLI_QUANTITIES",
+    "DISPLAY_UNITS",
+    "KEY_UNITS",
+    "CliQuantity",
+    "KeyUnit",
+    "convert",
+    "convert_key",
+    "quantity",
+    "unit_registry",
+    "wheel_radius_of",
+]
 
 
 @dataclass(frozen=True)
@@ -195,3 +208,134 @@ def _reason(exc: Exception) -> str:
         names = ", ".join(f'"{u}"' for u in exc.unit_names) if exc.unit_names else ""
         return f": unknown unit {names}" if names else ": unknown unit"
     return ""
+
+
+# ----------------------------------------------------------------------------------------
+# Quantities on the command line
+# ----------------------------------------------------------------------------------------
+
+#: Names pint gives the units of an angle (a speed in 1/s without one is ambiguous: pint
+#: takes the radian as dimensionless, so "1 Hz" would silently become 1 rad/s).
+_ANGLE_UNITS = ("radian", "revolution", "degree", "turn", "arcminute", "arcsecond", "grade")
+
+
+@dataclass(frozen=True)
+class CliQuantity:
+    """A quantity the command line takes with a unit.
+
+    Parameters
+    ----------
+    unit : str
+        The library's unit (pint expression).
+    what : str
+        What it is, for messages.
+    allowed : str
+        The units accepted, for messages.
+    """
+
+    unit: str
+    what: str
+    allowed: str
+
+
+#: Quantity kind -> the library's unit and the units the command line accepts.
+CLI_QUANTITIES: dict[str, CliQuantity] = {
+    "speed": CliQuantity(
+        "rad/s",
+        "a motor (disk) speed",
+        "rad/s, rpm, deg/s, rev/s, or a vehicle speed km/h, m/s, mph with the model's wheel radius",
+    ),
+    "pressure": CliQuantity("bar", "a brake pressure", "bar, MPa, kPa, Pa, psi"),
+    "normal_force": CliQuantity("N", "a normal force", "N, kN"),
+    "time": CliQuantity("s", "a time", "s, ms, min"),
+}
+
+#: Units a result may be shown in (``--units``): kind -> unit -> factor from the library's unit
+#: (``None``: the vehicle speed, which needs the wheel radius).
+DISPLAY_UNITS: dict[str, dict[str, float | None]] = {
+    "pressure": {"bar": 1.0, "MPa": 0.1, "kPa": 100.0},
+    "speed": {"rad/s": 1.0, "rpm": 30.0 / math.pi, "km/h": None},
+}
+
+
+def quantity(text: str, kind: str, where: str, *, wheel_radius=None, model: str = "") -> float:
+    """One command-line value with or without a unit, in the library's unit.
+
+    Parameters
+    ----------
+    text : str
+        ``"9"`` (already in the library's unit), ``"0.9 MPa"``, ``"30 rpm"``, ``"1.5 km/h"``.
+    kind : str
+        A key of :data:`CLI_QUANTITIES`.
+    where : str
+        The option, for messages (``--pressure``).
+    wheel_radius : float or callable, optional
+        The wheel radius [m] that turns a vehicle speed into a disk speed,
+        ``omega = v / r_w``; a callable is asked only when a vehicle speed is given
+        (it returns the radius or None when the model has none).
+    model : str, optional
+        The model's name, for the message when it has no wheel radius.
+
+    Returns
+    -------
+    float
+        The value in ``CLI_QUANTITIES[kind].unit`` (bar for pressure, rad/s for speed).
+
+    Raises
+    ------
+    ParameterError
+        Not a number or a quantity; a unit of another dimension (the message lists the
+        allowed ones); a vehicle speed without a wheel radius.
+    """
+    spec = CLI_QUANTITIES[kind]
+    stripped = text.strip()
+    try:
+        return float(stripped)
+    except ValueError:
+        pass
+    ureg = unit_registry()
+    import pint
+
+    bad = f"allowed units: {spec.allowed}"
+    try:
+        q = ureg.Quantity(re.sub(r"\brev\b", "revolution", stripped))
+        float(q.magnitude)
+    except Exception as exc:  # pint raises a zoo of errors for malformed input
+        raise ParameterError(
+            where, f'"{text}" is not a number or a quantity{_reason(exc)} ({bad})'
+        ) from None
+    if kind == "speed":
+        names = str(q.units)
+        if q.dimensionality == ureg.Quantity("1 m/s").dimensionality:
+            radius = wheel_radius() if callable(wheel_radius) else wheel_radius
+            if radius is None:
+                who = f"model {model!r}" if model else "the model"
+                raise ParameterError(
+                    where,
+                    f'"{text}" is a vehicle speed; turning it into a disk speed needs the '
+                    f"wheel radius, which {who} does not give (add [meta] wheel_radius = "
+                    '"0.3 m" to the model file, or give the speed in rad/s or rpm)',
+                )
+            return q.to("m/s").magnitude / radius
+        if (
+            not any(a in names for a in _ANGLE_UNITS)
+            or q.dimensionality != ureg.Quantity("1 rad/s").dimensionality
+        ):
+            raise ParameterError(where, f'"{text}" is not {spec.what} ({bad})')
+    try:
+        return float(q.to(spec.unit).magnitude)
+    except pint.errors.DimensionalityError:
+        raise ParameterError(where, f'"{text}" is not {spec.what} ({bad})') from None
+    except Exception as exc:
+        raise ParameterError(where, f'"{text}" is not {spec.what}{_reason(exc)} ({bad})') from None
+
+
+def wheel_radius_of(notes) -> float | None:
+    """The wheel radius [m] a model file gives in ``[meta] wheel_radius`` (None if absent)."""
+    value = notes.get("wheel_radius") if notes else None
+    if value is None:
+        return None
+    r = convert(value, "m", "meta.wheel_radius", "a wheel radius")
+    if not (math.isfinite(r) and r > 0):
+        raise ParameterError("meta.wheel_radius", f"must be > 0 m, got {value!r}")
+    return r

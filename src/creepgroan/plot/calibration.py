@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from creepgroan.plot.measurements import C12_COLOR, C23_COLOR
+from creepgroan.plot.units import show_in_units
 
 __all__ = ["plot_calibration", "save_calibration_plot"]
 
@@ -69,7 +70,7 @@ def save_calibration_plot(result, path, *, dpi: int = 150) -> Path:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
     try:
-        fig.savefig(tmp, dpi=dpi)
+        show_in_units(fig).savefig(tmp, dpi=dpi)
         tmp.replace(path)
     finally:
         if tmp.exists():

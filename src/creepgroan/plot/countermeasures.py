@@ -33,6 +33,7 @@ from matplotlib.patches import Patch, Polygon
 from creepgroan.errors import ParameterError
 from creepgroan.plot.maps import REGION_COLORS, _edges
 from creepgroan.plot.simulation import SLIP_COLOR, STICK_COLOR
+from creepgroan.plot.units import show_in_units
 
 __all__ = [
     "plot_amplitude_map",
@@ -418,5 +419,5 @@ def save_figure(fig: Figure, path, *, dpi: int = 150):
     """Save ``fig`` to ``path`` (format from the suffix)."""
 
     path = Path(path)
-    fig.savefig(path, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+    show_in_units(fig).savefig(path, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
     return path

@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 
 from creepgroan.errors import ParameterError
 from creepgroan.plot.maps import plot_map
+from creepgroan.plot.units import show_in_units
 
 __all__ = [
     "GROAN_COLOR",
@@ -286,5 +287,5 @@ def save_manoeuvre_plot(ds: xr.Dataset, path: str | Path, *, dpi: int = _DPI) ->
     path = Path(path)
     names = [str(c) for c in ds["case"].values] if "case" in ds.dims else []
     fig = plot_abs_comparison(ds) if names == ["without_abs", "with_abs"] else plot_manoeuvre(ds)
-    fig.savefig(path, dpi=dpi)
+    show_in_units(fig).savefig(path, dpi=dpi)
     return path

@@ -10,6 +10,8 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from creepgroan.plot.units import show_in_units
+
 REGION_COLORS = {
     0: ("#7f7f7f", "failed"),
     1: ("#ffffff", "I: stable, no stick-slip"),
@@ -71,7 +73,7 @@ def plot_map(ds: xr.Dataset, *, title: str | None = None, ax=None) -> Figure:
 
 def save_map_plot(ds: xr.Dataset, path: str | Path, *, dpi: int = 150) -> Path:
     path = Path(path)
-    plot_map(ds).savefig(path, dpi=dpi)
+    show_in_units(plot_map(ds)).savefig(path, dpi=dpi)
     return path
 
 

@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from creepgroan.errors import ParameterError
+from creepgroan.plot.units import show_in_units
 from creepgroan.signals.spectrum import amplitude_spectrum, find_peaks
 from creepgroan.signals.stft import spectrogram
 from creepgroan.signals.stickslip import analysis_window
@@ -503,7 +504,7 @@ def save_simulation_plots(
         makers.append(("spectrogram", plot_spectrogram))
     written: list[Path] = []
     for stem, make in makers:
-        fig = make(ds)
+        fig = show_in_units(make(ds))
         for fmt in formats:
             path = out / f"{stem}.{fmt.lstrip('.')}"
             fig.savefig(path, dpi=dpi)
