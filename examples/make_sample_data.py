@@ -10,8 +10,12 @@ Every file is a simulation of a preset written as a test rig would record it
   the strain as int16 ADC counts with an NI scaling); the channel map says which is what.
 * ``rig.mat``: the same recording read through the channel map, as MATLAB variables
   (canonical names, SI units, a ``units`` struct).
-* ``ramp-up.csv``: a pressure ramp 1 -> 5 bar in 4 s at 0.2 rad/s, sampled at 1 kHz, the
-  rig's channels (same channel map): creep groan sets in on the way up (thesis 4.2).
+* ``ramp-0.2.csv``, ``ramp-0.3.csv``: pressure ramps 1 -> 7 -> 1 bar
+  (4 s each way) at 0.2 and 0.3 rad/s with the ramp experiment's load ripple, kept at
+  1 kHz, the rig's channels but the pad acceleration (channel map ``ramp-channels.toml``):
+  creep groan sets in on the way up and stops on the way down at a lower pressure
+  (thesis 4.2, the hysteresis of region II; the fast ramps delay the onset);
+  together the input of ``creepgroan map-experimental`` (thesis 5.4).
 * ``hammer.uff``: a hammer-test mobility of the pad of the real brake (UFF dataset 58, 2.5 Hz
   lines to 2.5 kHz, 2 % complex noise, with coherence) from the four pad modes of preset
   ``real-brake`` (thesis Eq. 5.23).
@@ -31,12 +35,12 @@ from pathlib import Path
 import numpy as np
 
 import creepgroan as cg
+from creepgroan.analysis.ramps import ramp_experiment
 from creepgroan.io.frf_dataset import frf_dataset
 from creepgroan.io.frf_files import write_uff58
 from creepgroan.io.netcdf import write_netcdf
 from creepgroan.io.records import read_record
 from creepgroan.io.synthetic import write_rig_recording
-from creepgroan.models import Schedule
 
 
 def rig_recording(directory: Path) -> None:
@@ -48,25 +52,27 @@ def rig_recording(directory: Path) -> None:
                  directory / "rig.mat")  # fmt: skip
 
 
-def ramp_recording(directory: Path) -> None:
+#: Motor speeds [rad/s] of the ramp recordings.
+RAMP_SPEEDS = (0.2, 0.3)
+
+
+def ramp_recordings(directory: Path) -> None:
     model = cg.load_preset("idealized-brake")
-    sim = cg.simulate(
-        model,
-        duration=4.0,
-        speed=0.2,
-        pressure=Schedule.ramp(0.0, 4.0, 1.0, 5.0),
-        initial="equilibrium",
-        sample_rate=1000.0,
-    )
-    tmp = directory / ".ramp"
-    tmp.mkdir(exist_ok=True)
-    try:
-        rec = write_rig_recording(sim, tmp, formats=("csv",), noise=0.01, seed=2)
-        rec.files["csv"].replace(directory / "ramp-up.csv")
-    finally:
-        for p in tmp.iterdir():
-            p.unlink()
-        tmp.rmdir()
+    for k, speed in enumerate(RAMP_SPEEDS):
+        ramp = ramp_experiment(
+            model, "pressure", 1.0, 7.0, ramp_time=4.0, fixed=speed, store_rate=1000.0, seed=k
+        )
+        sim = ramp.dataset[["torsion_angle", "speed", "pressure"]]  # no pad: smaller files
+        tmp = directory / ".ramp"
+        tmp.mkdir(exist_ok=True)
+        try:
+            rec = write_rig_recording(sim, tmp, formats=("csv",), noise=0.01, seed=2 + k)
+            rec.files["csv"].replace(directory / f"ramp-{speed:g}.csv")
+            rec.channel_map.replace(directory / "ramp-channels.toml")
+        finally:
+            for p in tmp.iterdir():
+                p.unlink()
+            tmp.rmdir()
 
 
 def hammer_frf(directory: Path) -> None:
@@ -97,7 +103,7 @@ def main(argv: list[str]) -> int:
     directory = Path(argv[0]) if argv else Path(__file__).parent / "data"
     directory.mkdir(parents=True, exist_ok=True)
     rig_recording(directory)
-    ramp_recording(directory)
+    ramp_recordings(directory)
     hammer_frf(directory)
     total = sum(p.stat().st_size for p in directory.iterdir() if p.is_file())
     print(f"wrote the sample files in {directory} ({total / 1e6:.2f} MB in all)")

@@ -227,7 +227,8 @@ def _fit(args, n_modes, band, threshold, index, max_order, tau, out, plot, chart
     if plot is not None:
         from creepgroan.plot.frf import save_frf_fit_plot
 
-        save_frf_fit_plot(plot, fit, passive if eps is not None else None)
+        coherence = (velocity.frequency, velocity.coherence) if "coherence" in velocity else None
+        save_frf_fit_plot(plot, fit, passive if eps is not None else None, coherence=coherence)
     if chart is not None:
         from creepgroan.plot.frf import save_stabilization_chart
 

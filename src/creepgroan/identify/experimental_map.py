@@ -48,7 +48,7 @@ from creepgroan.analysis.ramps import stick_slip_reference
 from creepgroan.errors import ParameterError
 from creepgroan.io.measurements import convert_values
 from creepgroan.io.units import convert
-from creepgroan.signals.derivative import lowpass
+from creepgroan.signals.derivative import DEFAULT_CUTOFF, lowpass
 from creepgroan.signals.events import find_events, segment_stick_slip
 from creepgroan.signals.groan import detect_groan, transitions
 
@@ -310,7 +310,7 @@ def ramp_boundary(
     p = lowpass(np.asarray(ds["pressure"].values, dtype=float), fs, min(TREND_CUTOFF, 0.2 * fs))
     if radius is None and model is not None:
         radius = float(model.structure.shaft.radius)
-    seg = segment_stick_slip(ds, radius=radius)
+    seg = segment_stick_slip(ds, radius=radius, cutoff=min(DEFAULT_CUTOFF, 0.25 * fs))
     angle = np.asarray(ds["torsion_angle"].values, dtype=float)
     oscillation = angle - lowpass(angle, fs, min(TREND_CUTOFF, 0.2 * fs))
     events = find_events(ds, seg)

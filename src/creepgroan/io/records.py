@@ -9,13 +9,13 @@ import xarray as xr
 from creepgroan.errors import ParameterError
 from creepgroan.io.measurements import read_measurement
 from creepgroan.io.netcdf import read_netcdf
-from creepgroan.signals.derivative import torsion_rate
+from creepgroan.signals.derivative import DEFAULT_CUTOFF, torsion_rate
 
 __all__ = ["read_record"]
 
 
 def read_record(path: str | Path, option: str = "DATA", channels: str | None = None) -> xr.Dataset:
-    """A record Dataset from a NetCDF result or a rig file (CSV, HDF5, TDMS, UFF).
+    """A record Dataset from a NetCDF result or a rig file (CSV, HDF5, TDMS, UFF, MATLAB).
 
     Rig files go through :func:`creepgroan.io.measurements.read_measurement` with the
     channel map ``channels``; a missing ``torsion_rate`` is derived from the angle by the
@@ -41,5 +41,8 @@ def read_record(path: str | Path, option: str = "DATA", channels: str | None = N
         return read_netcdf(p)
     ds = read_measurement(p, channels)
     if "torsion_rate" not in ds and "torsion_angle" in ds:
-        ds["torsion_rate"] = torsion_rate(ds)
+        # the derivative's low-pass: its default, at most a quarter of the sample rate
+        # (as ``creepgroan detect`` chooses it)
+        fs = (ds.sizes["time"] - 1) / float(ds["time"].values[-1] - ds["time"].values[0])
+        ds["torsion_rate"] = torsion_rate(ds, cutoff=min(DEFAULT_CUTOFF, 0.25 * fs))
     return ds

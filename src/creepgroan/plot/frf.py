@@ -45,8 +45,13 @@ def plot_frf_fit(
     *,
     title: str | None = None,
     log_frequency: bool = False,
+    coherence=None,
 ) -> Figure:
-    """Magnitude and phase of the measured FRF with the full and the reduced modal models.
+    """Magnitude and phase of the measured FRF with the full and the reduced modal models,
+    the relative residual of each, and the coherence of the measurement when known.
+
+    The measured FRF is drawn last, as thin dots, so the fit never hides it; the residual
+    panel shows ``|H_measured - H_model| / |H_model|`` in per cent.
 
     Parameters
     ----------
@@ -57,18 +62,24 @@ def plot_frf_fit(
     title : str, optional
     log_frequency : bool
         Logarithmic frequency axis.
+    coherence : (array_like, array_like), optional
+        The measurement's frequencies [Hz] and ordinary coherence [-]: a panel of its own.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
     f = fit.frequency
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
-    mag, ph = fig.subplots(2, 1, sharex=True, height_ratios=(2.0, 1.0))
-    curves = [("measured", fit.frf, MEASURED_COLOR, "-", 1.0)]
-    curves.append((f"fit, {len(fit.modes)} modes", fit.model_frf(), FIT_COLOR, "-", 1.4))
+    has_coherence = coherence is not None
+    if has_coherence:  # the measurement's frequencies may be wider than the fitted band
+        coherence = np.interp(f, *(np.asarray(c, dtype=float) for c in coherence))
+    heights = (2.0, 1.0, 1.0, 0.8) if has_coherence else (2.0, 1.0, 1.0)
+    fig = Figure(figsize=(8.0, 2.2 * sum(heights) + 0.6), layout="constrained")
+    axes = fig.subplots(len(heights), 1, sharex=True, height_ratios=heights)
+    mag, ph, res = axes[:3]
+    models = [(f"fit, {len(fit.modes)} modes", fit.model_frf(), FIT_COLOR, "-", 1.4)]
     if reduced is not None:
-        curves.append(
+        models.append(
             (
                 f"reduced, {len(reduced)} modes",
                 fit.model_frf(modes=reduced),
@@ -77,11 +88,17 @@ def plot_frf_fit(
                 1.4,
             )
         )
-    for label, h, color, ls, lw in curves:
-        mag.plot(f, np.abs(h), color=color, ls=ls, lw=lw, label=label)
-        ph.plot(f, np.degrees(np.angle(h)), color=color, ls=ls, lw=lw)
+    for label, h, color, ls, lw in models:
+        mag.plot(f, np.abs(h), color=color, ls=ls, lw=lw, label=label, zorder=2)
+        ph.plot(f, np.degrees(np.angle(h)), color=color, ls=ls, lw=lw, zorder=2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = 100.0 * np.abs(fit.frf - h) / np.abs(h)
+        res.plot(f, rel, color=color, ls=ls, lw=0.8, label=label)
+    dots = {"ls": "", "marker": ".", "ms": 2.0, "color": MEASURED_COLOR, "zorder": 3}
+    mag.plot(f, np.abs(fit.frf), label="measured", **dots)
+    ph.plot(f, np.degrees(np.angle(fit.frf)), **dots)
     for m in reduced if reduced is not None else fit.modes:
-        for ax in (mag, ph):
+        for ax in axes:
             ax.axvline(m.natural_frequency_hz, color="0.6", lw=0.6, ls=":")
     mag.set_yscale("log")
     if log_frequency:
@@ -90,8 +107,17 @@ def plot_frf_fit(
     ph.set_ylabel("phase [deg]")
     ph.set_ylim(-180, 180)
     ph.set_yticks([-180, -90, 0, 90, 180])
-    ph.set_xlabel("frequency [Hz]")
-    mag.legend(loc="best", fontsize=8)
+    res.set_ylabel("residual [%]")
+    res.set_yscale("log")
+    if has_coherence:
+        axes[3].plot(f, coherence, color="0.3", lw=0.8)
+        axes[3].set_ylim(0.0, 1.05)
+        axes[3].set_ylabel(r"coherence $\gamma^2$")
+    for ax in axes:
+        ax.label_outer()
+    axes[-1].set_xlabel("frequency [Hz]")
+    fig.align_ylabels(axes)
+    mag.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     err = fit.relative_error()
     mag.set_title(title or f"FRF fit ({fit.method.upper()}): RMS relative error {100 * err:.1f} %")
     return fig
@@ -153,18 +179,18 @@ def plot_stabilization_chart(
         title
         or (
             f"stabilization chart: df < {100 * chart.frequency_tol:g} %, "
-            f"dzeta < {100 * chart.damping_tol:g} %"
+            rf"$\Delta\zeta$ < {100 * chart.damping_tol:g} %"
         )
     )
     return fig
 
 
 def save_frf_fit_plot(
-    path, fit: ModalFit, reduced: Sequence | None = None, *, dpi: int = 150
+    path, fit: ModalFit, reduced: Sequence | None = None, *, dpi: int = 150, coherence=None
 ) -> Path:
     """Write :func:`plot_frf_fit` to ``path``."""
     path = Path(path)
-    plot_frf_fit(fit, reduced).savefig(path, dpi=dpi)
+    plot_frf_fit(fit, reduced, coherence=coherence).savefig(path, dpi=dpi)
     return path
 
 

@@ -17,6 +17,8 @@ core never imports this module.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
@@ -141,14 +143,16 @@ def plot_events(ds, detection, *, time_range: tuple[float, float] | None = None)
                 label="impulse slip->stick",
             )
     handles = _stick_handles()
-    axes[0].legend(handles=handles, loc="upper right", fontsize=8)
+    # legends beside the axes: over the record they would cover cycles
+    beside = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 8}
+    axes[0].legend(handles=handles, **beside)
     for ax in axes[1:]:
         extra, _ = ax.get_legend_handles_labels()
         if extra:
-            ax.legend(loc="upper right", fontsize=8)
+            ax.legend(**beside)
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(tk[0], tk[-1])
-    source = detection.source or str(ds.attrs.get("source", ""))
+    source = Path(detection.source or str(ds.attrs.get("source", ""))).name
     n = len(detection.events)
     fig.suptitle(
         f"{source}: {n} creep-groan event{'s' if n != 1 else ''}, "
