@@ -219,3 +219,56 @@ def test_mat_round_trip(run_ds, tmp_path):
     back = read_measurement(path)  # a .mat recording, as detect, identify and observe read it
     for name in ("torsion_angle", "pad_acceleration", "speed"):
         np.testing.assert_allclose(back[name].values, run_ds[name].values, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- CF, every writer
+
+DATA = "examples/data"
+#: One command line per kind of result writer (``{out}`` is the NetCDF file); True: it has a model.
+COMMAND_OUTPUTS = [
+    ("simulate idealized-brake --duration 0.05 --pressure '0.9 MPa' --out {out}", True),
+    ("map idealized-brake --speed 0.1:0.5:3 --pressure 1:9:3 --workers 1 --out {out}", True),
+    ("bifurcation idealized-brake --speed 0.2 --pressure 1:9:3 --out {out}", True),
+    ("ramp idealized-brake --pressure 1:5 --at 0.2 --ramp-time 0.3 --out {out}", True),
+    (
+        "countermeasure damping idealized-brake --speed 0.1:0.5:3 --pressure 1:9:3 "
+        "--critical-at none --workers 1 --out {out}",
+        True,
+    ),
+    (f"detect {DATA}/rig.csv --channels {DATA}/channels.toml --out {{out}}", False),
+    (f"observe {DATA}/rig.mat --model idealized-brake --out {{out}}", True),
+    (
+        f"map-experimental {DATA}/ramp-0.2.csv {DATA}/ramp-0.3.csv --channels "
+        f"{DATA}/ramp-channels.toml --model idealized-brake --degree 1 --out {{out}}",
+        False,
+    ),
+]
+
+
+@pytest.mark.parametrize(("line", "has_model"), COMMAND_OUTPUTS, ids=lambda v: str(v)[:28])
+def test_every_command_writes_cf_netcdf(line, has_model, cli, capsys, tmp_path, monkeypatch):
+    import shlex
+    from pathlib import Path
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    out = tmp_path / "result.nc"
+    argv = shlex.split(line.format(out=out))
+    assert cli(argv) == 0, capsys.readouterr().err
+    with h5py.File(out) as fh:  # the file as stored, not as xarray decodes it
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in fh.attrs.items()}
+    assert attrs["Conventions"] == "CF-1.10"
+    assert attrs["source"] == f"creepgroan {cg.__version__}"
+    stamp, command = attrs["history"].splitlines()[-1].split(" ", 1)
+    assert np.datetime64(stamp.rstrip("Z")) <= np.datetime64("now")
+    assert command == shlex.join(["creepgroan", *argv])
+    assert attrs["date_created"].endswith("Z")
+    ds = read_netcdf(out)
+    if has_model:
+        toml = ds.attrs.get("model_toml") or ds.attrs.get("model")
+        assert toml is not None and "[shaft]" in toml
+    for name, var in ds.variables.items():
+        assert var.attrs.get("units") is not None, f"{name} has no units"
+        assert var.attrs.get("long_name"), f"{name} has no long_name"
+    for load in ("pressure", "normal_force"):
+        if load in ds.variables and "time" not in ds[load].dims:
+            assert load in ds.coords, f"the map load {load} is not a coordinate"

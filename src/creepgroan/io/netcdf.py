@@ -116,8 +116,10 @@ _MAP_AXES = ("speed", "pressure", "normal_force")
 def with_provenance(ds: xr.Dataset) -> xr.Dataset:
     """``ds`` with the CF attributes of the module docstring added (a copy; values kept).
 
-    Variables without ``units`` get them from :data:`KNOWN`, or ``"1"`` when they hold
-    flags, integers or text; without ``long_name``, their name in words. The map loads
+    Variables without ``units`` get them from :data:`KNOWN`; ``"1"`` when they hold flags,
+    integers, text or a fraction; the units their long name states in brackets (variables
+    of mixed units: an envelope's corners, polynomial coefficients). Without ``long_name``,
+    their name in words. The map loads
     (``pressure`` or ``normal_force`` beside the other) are made coordinates.
     """
     out = ds.copy()
@@ -146,10 +148,13 @@ def with_provenance(ds: xr.Dataset) -> xr.Dataset:
     for name, var in out.variables.items():
         known = KNOWN.get(str(name))
         if "units" not in var.attrs and not _has_time_encoding(var):
+            stated = re.findall(r"\[([^\]]+)\]", str(var.attrs.get("long_name", "")))
             if known is not None:
                 var.attrs["units"] = known[0]
-            elif var.dtype.kind in "biuUSO":
+            elif var.dtype.kind in "biuUSO" or str(name).endswith(("_fraction", "_ratio")):
                 var.attrs["units"] = "1"
+            elif stated:  # mixed units, as its long name states them (polynomial coefficients)
+                var.attrs["units"] = "; ".join(stated)
         if "long_name" not in var.attrs:
             var.attrs["long_name"] = known[1] if known else str(name).replace("_", " ")
     return out
