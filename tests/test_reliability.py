@@ -96,6 +96,9 @@ CLI_CASES: tuple[Case, ...] = (
     _c("simulate: km/h without a wheel radius", f"{SIM} --speed 1.5km/h", "--speed"),
     _c("simulate: --units psi", f"{SIM} --units psi", "--units"),
     _c(
+        "simulate: picture time range B < A", f"{SIM} --plots pics --time-range 5:1", "--time-range"
+    ),
+    _c(
         "map: a range with a unit on one end",
         "map idealized-brake --speed 0.1:0.5:3 --pressure 0.1:1.2MPa:3",
         "--pressure",

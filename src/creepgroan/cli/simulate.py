@@ -46,6 +46,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--out", metavar="FILE.nc", help="write the time histories as NetCDF")
     p.add_argument("--plots", metavar="DIR", help="write PNG pictures into DIR")
+    p.add_argument("--time-range", metavar="A:B", help="draw the pictures of A..B s only")
     p.add_argument(
         "--force",
         action="store_true",
@@ -102,9 +103,10 @@ def run(args) -> int:
         if out is not None:
             write_netcdf(ds, out)
         if plots is not None:
+            from creepgroan.cli._args import pair
             from creepgroan.plot.simulation import save_simulation_plots
 
-            save_simulation_plots(ds, plots)
+            save_simulation_plots(ds, plots, time_range=pair("--time-range", args.time_range))
     from creepgroan.signals.stickslip import summarize
 
     print(summarize(ds).line())

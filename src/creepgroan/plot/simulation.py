@@ -56,6 +56,21 @@ _SYMBOLS = {
     "pressure": r"$p$",
 }
 
+#: Short axis words of the variables that have a symbol (the Datasets' long names may
+#: carry the symbol and formula again, which would repeat in a label and clip).
+_WORDS = {
+    "torsion_angle": "torsion angle",
+    "torsion_rate": "torsion rate",
+    "pad_displacement": "pad displacement",
+    "pad_velocity": "pad velocity",
+    "pad_acceleration": "pad acceleration",
+    "friction_force": "friction force",
+    "relative_velocity": "sliding velocity",
+    "speed": "motor speed",
+    "normal_force": "normal force",
+    "pressure": "brake pressure",
+}
+
 _DPI = 150
 
 
@@ -83,7 +98,7 @@ def _units(da) -> str:
 def _label(ds, name: str) -> str:
     """Axis label 'long name  symbol [units]' of a variable."""
     da = ds[name]
-    long_name = str(da.attrs.get("long_name", name.replace("_", " ")))
+    long_name = _WORDS.get(name) or str(da.attrs.get("long_name", name.replace("_", " ")))
     symbol = _SYMBOLS.get(name)
     units = _units(da)
     text = f"{long_name} {symbol}" if symbol else long_name
@@ -227,7 +242,8 @@ def plot_time_histories(ds, *, time_range: tuple[float, float] | None = None) ->
     if t.size:
         axes[-1].set_xlim(t[0], t[-1])
     axes[-1].set_xlabel("time $t$ [s]")
-    _stick_legend(axes[0], stick, loc="upper right", fontsize="small")
+    fig.align_ylabels(axes)
+    _stick_legend(axes[0], stick, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     fig.suptitle(_title(ds, "time histories"))
     return fig
 
@@ -470,7 +486,12 @@ def plot_spectrogram(
 
 
 def save_simulation_plots(
-    ds, directory: str | Path, *, dpi: int = _DPI, formats: Sequence[str] = ("png",)
+    ds,
+    directory: str | Path,
+    *,
+    dpi: int = _DPI,
+    formats: Sequence[str] = ("png",),
+    time_range: tuple[float, float] | None = None,
 ) -> list[Path]:
     """Write the standard pictures of a simulation into a directory.
 
@@ -487,6 +508,8 @@ def save_simulation_plots(
         Resolution of raster formats [dots per inch].
     formats : sequence of str, default ``("png",)``
         File formats (extensions) to write each picture in.
+    time_range : (float, float), optional
+        Draw every picture of this interval [s] only; default the whole record.
 
     Returns
     -------
@@ -495,6 +518,12 @@ def save_simulation_plots(
     """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
+    if time_range is not None:
+        ds = ds.sel(time=slice(*time_range))
+        if ds.sizes["time"] < 16:
+            raise ParameterError(
+                "--time-range", f"{time_range[0]:g}:{time_range[1]:g} s holds too few samples"
+            )
     makers = [
         ("time_histories", plot_time_histories),
         ("phase_portrait", plot_phase_portrait),
