@@ -83,7 +83,7 @@ def run(args) -> int:
     name = ds.attrs["swept"]
     names = {0: "failed", 1: "I", 2: "II", 3: "III", 4: "4"}
     unit = ds[name].attrs["units"]
-    print(f"{name} [{unit}]  max Re(lambda) [1/s]  region  amplitude [rad]  frequency [Hz]")
+    print(f"{name} [{unit}]  max Re(lambda) [1/s]  region  peak-to-peak [rad]  frequency [Hz]")
     for i in range(ds.sizes[name]):
         print(
             f"{ds[name].values[i]:10.4g}  {ds.max_real_eigenvalue.values[i]:12.5g}  "

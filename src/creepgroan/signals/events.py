@@ -630,7 +630,7 @@ class GroanEvent:
         return (
             f"event {number}: {self.start:.4f}-{self.end:.4f} s  "
             f"frequency {g(self.frequency, '.2f')} Hz  cycles {self.n_cycles}  "
-            f"amplitude {g(self.amplitude, '.3e')} rad  "
+            f"peak-to-peak {g(2.0 * self.amplitude, '.3e')} rad  "
             f"stick fraction {g(self.stick_fraction, '.3f')}{impulses}"
         )
 
