@@ -174,7 +174,7 @@ def _observe(args, tol: float, out_path: str | None, plot_path: str | None) -> l
     fraction = stick[conv].mean() if conv.any() else float("nan")
     lines = [
         f"observer poles [rad/s]: {poles_txt}  settling: {settle_ms:.3g} ms"
-        f"  stick fraction: {fraction:.3f}",
+        f"  stick fraction: {fraction:.3f} (observed |v| < {100 * tol:g} % of r Omega0)",
         f"{'source':<24}{'slip mean [N]':>15}{'stick max [N]':>15}{'RMS diff [N]':>14}{'[%]':>8}",
     ]
     for i, src in enumerate(table["source"].values):
