@@ -54,21 +54,36 @@ def plot_bristle_fit(result) -> Figure:
     """
     ds = result.fit_dataset()
     t = ds["time"].values
-    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
-    axes = fig.subplots(2, 2)
+    fig = Figure(figsize=(11.0, 8.5), layout="constrained")
+    grid = fig.add_gridspec(6, 2, height_ratios=(2, 2, 1.2, 2, 2, 1.2))
+    left = [fig.add_subplot(grid[0:2, 0]), fig.add_subplot(grid[3:5, 0])]
+    below = [fig.add_subplot(grid[2, 0], sharex=left[0]), fig.add_subplot(grid[5, 0])]
+    below[1].sharex(left[0])
+    right = [fig.add_subplot(grid[0:3, 1]), fig.add_subplot(grid[3:6, 1])]
     pairs = (
-        ("torsion_angle", r"torsion angle $\Delta\theta$ [rad]", axes[0, 0], "(a)"),
-        ("torsion_rate", r"torsion rate $\Delta\dot\theta$ [rad/s]", axes[1, 0], "(b)"),
+        ("torsion_angle", r"$\Delta\theta$ [rad]", "rad", left[0], below[0], "(a)"),
+        ("torsion_rate", r"$\Delta\dot\theta$ [rad/s]", "rad/s", left[1], below[1], "(b)"),
     )
-    for name, label, ax, tag in pairs:
-        ax.plot(t, ds[f"measured_{name}"], color=EXPERIMENT_COLOR, lw=0.6, label="measured")
-        ax.plot(t, ds[f"simulated_{name}"], color=SIMULATION_COLOR, lw=0.9, label="simulated")
+    for name, label, unit, ax, res, tag in pairs:
+        measured = np.asarray(ds[f"measured_{name}"].values, dtype=float)
+        simulated = np.asarray(ds[f"simulated_{name}"].values, dtype=float)
+        # the fit underneath, the measurement on top: neither hides the other
+        ax.plot(t, simulated, color=SIMULATION_COLOR, lw=1.6, alpha=0.7, label="simulated")
+        ax.plot(t, measured, color=EXPERIMENT_COLOR, lw=0.6, label="measured")
         ax.set_ylabel(label)
-        ax.set_xlabel("time $t$ [s]")
         ax.set_title(f"{tag} {name.replace('_', ' ')}", loc="left", fontsize="medium")
         ax.grid(True, alpha=0.3)
+        ax.tick_params(labelbottom=False)
         _sci(ax)
-    axes[0, 0].legend(loc="upper right", fontsize="small")
+        res.plot(t, measured - simulated, color="0.25", lw=0.6)
+        res.axhline(0.0, color="0.6", lw=0.6)
+        res.set_ylabel(f"residual [{unit}]", fontsize="small")
+        res.set_xlabel("time $t$ [s]")
+        res.grid(True, alpha=0.3)
+        _sci(res)
+    fig.align_ylabels([*left, *below])
+    left[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, fontsize="small")
+    axes = np.array([[left[0], right[0]], [left[1], right[1]]])
     ax = axes[0, 1]
     ax.plot(
         ds["measured_torsion_angle"],

@@ -149,16 +149,31 @@ def plot_path_on_map(ds: xr.Dataset, case: str | None = None, *, ax=None) -> Fig
         Line2D([], [], color="0.2", lw=0.8, label="coupled simulation (same colours)"),
     ]
     old = list(legend.legend_handles) if legend is not None else []
-    ax.legend(handles=old + extra, loc="upper right", fontsize=7, framealpha=0.9)
+    # under the axes: inside it would cover the regions the path crosses
+    ax.legend(handles=old + extra, loc="upper left", bbox_to_anchor=(0.0, -0.09), ncol=2,
+              fontsize=7)  # fmt: skip
     g = ds.map_pressure.values
     s = ds.map_speed.values
     ax.set_xlim(s[0], s[-1])
     ax.set_ylim(g[0], g[-1])
     ax.set_xlabel(r"wheel speed $\Omega$ = the brake's motor speed $\Omega_0$ [rad/s]")
+    _km_per_h(ax, ds)
     name = ds.attrs.get("manoeuvre_name", "") or ds.attrs.get("model_name", "")
     label = f" ({sel['case'].item()})" if "case" in sel.coords else ""
-    ax.set_title(f"{name}{label} on the map of creep groan; {_groan_text(sel)}", fontsize=9)
+    ax.set_title(f"{name}{label} on the map of creep groan\n{_groan_text(sel)}", fontsize=9)
     return fig
+
+
+def _km_per_h(ax, ds: xr.Dataset) -> None:
+    """A top axis with the vehicle speed ``Omega r_w`` [km/h] over a wheel speed axis."""
+    r = ds.attrs.get("vehicle.wheel_radius")
+    if r is None or not float(r) > 0:
+        return
+    k = 3.6 * float(r)
+    functions = (lambda w: w * k, lambda v: v / k)
+    sec = ax.secondary_xaxis("top", functions=functions)
+    sec.set_xlabel(f"vehicle speed [km/h] (wheel radius {float(r):g} m)", fontsize=8)
+    sec.tick_params(labelsize=8)
 
 
 def _time_panels(ds: xr.Dataset, sel: xr.Dataset, axes) -> None:
@@ -186,7 +201,7 @@ def _time_panels(ds: xr.Dataset, sel: xr.Dataset, axes) -> None:
         lo, hi = ax_p.get_ylim()
         y = np.where(pg, hi - 0.03 * (hi - lo), np.nan)
         ax_p.plot(pt, y, color=GROAN_COLOR, lw=4, solid_capstyle="butt", label="groan (map)")
-    ax_p.legend(loc="upper right", fontsize=7)
+    ax_p.legend(loc="upper left", bbox_to_anchor=(1.12, 1.0), fontsize=7)
     ax_p.set_title(f"pressure and wheel speed; {_groan_text(sel)}", fontsize=9)
     # (c) disk speed, stick red
     stick = _flag(sub["stick"].values)
@@ -197,7 +212,8 @@ def _time_panels(ds: xr.Dataset, sel: xr.Dataset, axes) -> None:
             Line2D([], [], color=GROAN_COLOR, label="stick"),
             Line2D([], [], color=QUIET_COLOR, label="slip"),
         ],
-        loc="upper right",
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
         fontsize=7,
     )
     ax_w.set_title("angular velocity of the disk", fontsize=9)
