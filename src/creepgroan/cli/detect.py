@@ -25,7 +25,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "criterion is the sliding velocity. See docs/measurements.md."
         ),
     )
-    p.add_argument("file", metavar="FILE", help="measurement file (.csv .h5 .tdms .uff .nc)")
+    p.add_argument("file", metavar="FILE", help="measurement file (.csv .h5 .tdms .uff .mat .nc)")
     p.add_argument(
         "--channels", metavar="MAP.toml", help="channel map: file channels -> quantities"
     )
