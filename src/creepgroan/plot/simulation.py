@@ -338,7 +338,7 @@ def plot_spectrum(
     for ax, name in zip(axes, names, strict=True):
         x = np.asarray(steady[name].values, dtype=float)
         ax.grid(True, alpha=0.3)
-        ax.set_ylabel(f"amplitude of {_label(ds, name)}", fontsize="small")
+        ax.set_ylabel(f"spectrum of {_label(ds, name)}", fontsize="small")
         if x.size < 2 or not np.all(np.isfinite(x)):
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
             continue
@@ -362,7 +362,9 @@ def plot_spectrum(
     axes[-1].set_xlabel("frequency $f$ [Hz]")
     t = np.asarray(steady["time"].values, dtype=float)
     span = f" ({t[0]:.3g} s to {t[-1]:.3g} s)" if t.size else ""
-    fig.suptitle(_title(ds, f"amplitude spectra{span}"))
+    # "amplitude" here is a sine's amplitude, half its peak-to-peak (the summaries give the
+    # peak-to-peak of the record)
+    fig.suptitle(_title(ds, f"amplitude spectra{span}: sine amplitudes, half peak-to-peak"))
     return fig
 
 
