@@ -92,6 +92,18 @@ CLI_CASES: tuple[Case, ...] = (
         "--sample-rate",
     ),
     _c("simulate: --out with a wrong suffix", f"{SIM} --out o.txt", "--out"),
+    _c("simulate: a pressure in kg", f"{SIM} --pressure 0.9kg", "--pressure"),
+    _c("simulate: a speed in Hz (ambiguous)", f"{SIM} --speed 2Hz", "--speed"),
+    _c("simulate: km/h without a wheel radius", f"{SIM} --speed 1.5km/h", "--speed"),
+    _c("simulate: --units psi", f"{SIM} --units psi", "--units"),
+    _c(
+        "simulate: picture time range B < A", f"{SIM} --plots pics --time-range 5:1", "--time-range"
+    ),
+    _c(
+        "map: a range with a unit on one end",
+        "map idealized-brake --speed 0.1:0.5:3 --pressure 0.1:1.2MPa:3",
+        "--pressure",
+    ),
     _c("simulate: --out in a missing directory", f"{SIM} --out missing/o.nc", "--out"),
     _c("simulate: --out is a directory", f"{SIM} --out adir.nc", "--out"),
     _c("simulate: --out under a plain file", f"{SIM} --out file.txt/o.nc", "--out"),
@@ -161,7 +173,7 @@ CLI_CASES: tuple[Case, ...] = (
         "--plot",
     ),
     _c("basin: speed 0", "basin idealized-brake --speed 0", "--speed"),
-    _c("basin: --out with a wrong suffix", "basin idealized-brake --out b.csv", "--out"),
+    _c("basin: --out with a wrong suffix", "basin idealized-brake --out b.txt", "--out"),
     _c("ramp: A >= B", "ramp idealized-brake --pressure 5:1", "--pressure"),
     _c("ramp: speed ramp from 0", "ramp idealized-brake --speed 0:1", "--speed"),
     _c("ramp: disturbance >= 0.1", f"{RAMP} --disturbance 0.5", "--disturbance"),
