@@ -45,6 +45,8 @@ CALL_TIME = (
     "tqdm",
     # only for a spectrum window other than Hann or boxcar (seconds of import otherwise)
     "scipy.signal",
+    # only for MATLAB files (it loads scipy.sparse; every command writing NetCDF would pay)
+    "scipy.io",
 )
 
 #: Modules whose function-level imports are deliberate (start-up, cycle breaking), with why.

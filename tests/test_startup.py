@@ -62,7 +62,7 @@ def test_light_commands_do_not_import_the_numerical_stack(argv):
 
 def test_simulate_path_builds_and_writes_a_dataset_without_probing_libraries(tmp_path):
     """What a warm `simulate --out` imports beyond its kernels: no scipy.signal (the summary's
-    spectrum is numpy), and xarray does not import dask, distributed or pint to ask whether an
+    spectrum is numpy), no scipy.io (MATLAB files only), and xarray does not import dask, distributed or pint to ask whether an
     array is theirs, nor to find a dask scheduler when writing (none of them is loaded)."""
     out = tmp_path / "x.nc"
     code = (
@@ -78,7 +78,8 @@ def test_simulate_path_builds_and_writes_a_dataset_without_probing_libraries(tmp
         f"write_netcdf(ds, {str(out)!r})\n"
         f"assert read_netcdf({str(out)!r}).equals(ds)"
     )
-    assert _imported_after(code, ("scipy.signal", "dask", "distributed", "pint")) == []
+    probed = ("scipy.signal", "scipy.io", "dask", "distributed", "pint")
+    assert _imported_after(code, probed) == []
 
 
 def test_import_creepgroan_is_light():

@@ -34,7 +34,6 @@ import uuid
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 import xarray as xr
 
 from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
@@ -276,6 +275,8 @@ def _write_mat(ds: xr.Dataset, tmp: str) -> None:
             value = str(value)
         attrs[_matlab_name(k, names)] = value
     out.update(units=units, long_names=long_names, dims=dims, attrs=attrs)
+    import scipy.io  # only for .mat files: it loads scipy.sparse, which NetCDF does not need
+
     with open(tmp, "wb") as fh:
         scipy.io.savemat(fh, out, do_compression=True, long_field_names=True, oned_as="column")
 
