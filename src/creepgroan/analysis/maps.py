@@ -599,6 +599,9 @@ def _stop_pool(pool) -> None:
     # running workers; its process table is the only handle on them.
     table = getattr(pool, "_processes", None) or {}
     procs = list(table.values())
+    # shutdown(wait=False) forgets the manager thread; joined below, it cannot race the
+    # interpreter's exit handler (which would wake it through a pipe it is closing).
+    manager = getattr(pool, "_executor_manager_thread", None)
     for proc in procs:
         if proc.is_alive():
             proc.terminate()
@@ -609,6 +612,8 @@ def _stop_pool(pool) -> None:
             proc.kill()
             proc.join(timeout=5)
     pool.shutdown(wait=True)
+    if manager is not None:
+        manager.join(timeout=10)
 
 
 def _run_pool(func, args, todo, workers, on_result) -> None:
