@@ -8,6 +8,7 @@ independent reader (h5py, the CSV rig reader, scipy.io) and comparing with the D
 from __future__ import annotations
 
 import math
+import types
 
 import h5py
 import numpy as np
@@ -80,6 +81,13 @@ def test_ranges_with_units_become_plain_ranges():
     args.pressure = "0.1:1.2 MPa:40"
     with pytest.raises(ParameterError, match="unit on every value"):
         _args.quantities_to_numbers(args)
+
+
+def test_named_values_with_units_become_numbers():
+    args = types.SimpleNamespace(at=["speed=30 rpm", "pressure=0.9 MPa", "other=1"])
+    _args.quantities_to_numbers(args)
+    assert args.at[1:] == ["pressure=9", "other=1"]
+    assert float(args.at[0].split("=")[1]) == pytest.approx(math.pi)
 
 
 @pytest.mark.parametrize(

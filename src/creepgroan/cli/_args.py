@@ -305,9 +305,18 @@ def quantities_to_numbers(args) -> None:
     """
     for attribute in QUANTITY_OPTIONS:
         text = getattr(args, attribute, None)
+        option = "--" + attribute.replace("_", "-")
         if isinstance(text, str):
-            option = "--" + attribute.replace("_", "-")
             setattr(args, attribute, _converted(option, text, _kinds(args, attribute), args))
+        elif isinstance(text, list):  # repeated NAME=VALUE items (continuation's --at)
+            setattr(args, attribute, [_named(option, item, args) for item in text])
+
+
+def _named(option: str, item, args):
+    name, sep, value = item.partition("=") if isinstance(item, str) else ("", "", "")
+    if not sep or name.strip() not in ("speed", "pressure", "normal_force"):
+        return item
+    return f"{name}={_converted(option, value.strip(), (name.strip(),), args)}"
 
 
 def display_units(text: str | None, args) -> dict[str, tuple[str, float]]:
