@@ -48,7 +48,7 @@ def run(which: str) -> None:
     start, points_file, free, title = JOBS[which]
     model = cg.resolve_model(start, STARTS.get(which, ()))
     points = read_calibration_points(DATA / points_file)
-    result = calibrate(model, points, free, progress=print, max_iterations=25)
+    result = calibrate(model, points, free, log=print, max_iterations=25)
     print(result.summary())
     name = f"{start}-calibrated"
     notes = dict(result.model.notes)

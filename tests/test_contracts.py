@@ -218,3 +218,81 @@ def test_the_result_protocol_of_a_stability_result(registered):
     assert (
         len(fig.axes) == 1 and len(fig.axes[0].collections[0].get_offsets()) == s.eigenvalues.size
     )
+
+
+def test_one_progress_signature_that_never_changes_the_result():
+    """progress(done, total) in simulated seconds: monotone, ends at total, and the run is the
+    same with or without it (the chunking does not depend on it)."""
+    calls = []
+    record = lambda done, total: calls.append((done, total))  # noqa: E731
+    with_bar = cg.simulate(BASE, 2.5, sample_rate=2000.0, progress=record)
+    without = cg.simulate(BASE, 2.5, sample_rate=2000.0)
+    np.testing.assert_array_equal(with_bar.torsion_angle.values, without.torsion_angle.values)
+    assert {total for _, total in calls} == {2.5}
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and done[-1] == pytest.approx(2.5) and len(done) == 3
+
+
+def test_progress_of_a_piece_maps_onto_the_whole():
+    from creepgroan.progress import part
+
+    seen = []
+    piece = part(lambda d, t: seen.append((d, t)), 1.0, 2.0, 3.0)
+    piece(0.25, 1.0)
+    piece(5.0, 5.0)
+    assert seen == [(1.25, 3.0), (2.0, 3.0)]
+    assert part(None, 0.0, 1.0, 1.0) is None
+
+
+# ------------------------------------------------------------------------- the result protocol
+
+#: The protocol of docs/architecture.md and the older names that mark a result class.
+PROTOCOL = ("summary", "to_dataset", "plot")
+MARKERS = (*PROTOCOL, "lines", "report", "fit_dataset")
+
+
+def _public_result_classes() -> dict[str, type]:
+    """Every public class below the pictures and the commands that has any result method."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    found = {}
+    for info in pkgutil.walk_packages(cg.__path__, "creepgroan."):
+        parts = info.name.split(".")
+        if parts[1] in ("cli", "plot", "report", "explorer") or any(
+            p.startswith("_") for p in parts[1:]
+        ):
+            continue
+        module = importlib.import_module(info.name)
+        for name, cls in vars(module).items():
+            if name.startswith("_") or not inspect.isclass(cls) or cls.__module__ != info.name:
+                continue
+            if any(m in vars(cls) for m in MARKERS):
+                found[f"{info.name}.{name}"] = cls
+    return found
+
+
+def test_every_public_result_class_offers_summary_to_dataset_and_plot_without_arguments():
+    import inspect
+
+    classes = _public_result_classes()
+    # the walk finds the results of every layer that has them (a guard against a silent walk)
+    for expected in ("Stability", "RampResult", "Detection", "BristleIdentification"):
+        assert any(k.endswith("." + expected) for k in classes), expected
+    bad = []
+    for qualname, cls in sorted(classes.items()):
+        for method in PROTOCOL:
+            f = getattr(cls, method, None)
+            if not callable(f):
+                bad.append(f"{qualname}: no {method}()")
+                continue
+            params = list(inspect.signature(f).parameters.values())[1:]
+            required = [
+                p.name
+                for p in params
+                if p.default is p.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+            ]
+            if required:
+                bad.append(f"{qualname}.{method}() requires {', '.join(required)}")
+    assert not bad, "\n".join(bad)

@@ -173,7 +173,15 @@ def pressure_ramp(idealized) -> RampResult:
     """2 -> 4 -> 2 bar at 0.2 rad/s, 0.08 bar/s (docs/ramps.md: doubling the ramp time moves
     p_c23 by about 2 % and p_c12 by under 1 %)."""
     calls = []
-    res = ramp_experiment(idealized, "pressure", 2.0, 4.0, 25.0, fixed=0.2, progress=calls.append)
+    res = ramp_experiment(
+        idealized,
+        "pressure",
+        2.0,
+        4.0,
+        25.0,
+        fixed=0.2,
+        progress=lambda done, total: calls.append(done / total),
+    )
     assert calls and calls[-1] == pytest.approx(1.0) and calls == sorted(calls)
     return res
 

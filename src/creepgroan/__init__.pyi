@@ -62,11 +62,13 @@ from .identify import BristleIdentification as BristleIdentification
 from .identify import CoulombIdentification as CoulombIdentification
 from .identify import FrictionObserver as FrictionObserver
 from .identify import ModalFit as ModalFit
+from .identify import ModeIdentification as ModeIdentification
 from .identify import experimental_map as experimental_map
 from .identify import fit_boundary as fit_boundary
 from .identify import fit_frf as fit_frf
 from .identify import identify_bristle as identify_bristle
 from .identify import identify_coulomb as identify_coulomb
+from .identify import identify_modes as identify_modes
 from .identify import observe as observe
 from .identify import read_boundary_points as read_boundary_points
 from .io import dump_model as dump_model

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +19,7 @@ from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress
 from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
 from creepgroan.solvers.switch import solve_switch
 
@@ -192,7 +192,7 @@ def simulate(
     rtol: float = 1e-8,
     atol=None,
     stick_tolerance: float = 0.01,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
     solver=None,
     force: bool = False,
 ) -> xr.Dataset:
@@ -220,7 +220,8 @@ def simulate(
     stick_tolerance : float
         Smooth laws: a sample sticks while ``|v| < stick_tolerance r |Omega0|``.
     progress : callable, optional
-        Called with the fraction done (0..1) as the integration advances.
+        ``progress(done, total)`` in simulated seconds as the integration advances
+        (:mod:`creepgroan.progress`).
     solver : solver object, optional
         The stiff integrator for smooth laws: ``creepgroan.solvers.smooth.Radau5()``
         (default), ``Rodas4()`` or ``Rodas5P()`` (see ``docs/solvers.md``).
@@ -282,7 +283,7 @@ def run_system(
     times: np.ndarray,
     rtol: float = 1e-8,
     atol=None,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
     solver=None,
     *,
     duration: float | None = None,
@@ -300,7 +301,7 @@ def run_system(
     rtol, atol, solver
         As :func:`simulate`.
     progress : callable, optional
-        Called with the fraction done (0..1) after each chunk.
+        ``progress(done, duration)`` in simulated seconds after each chunk.
     duration : float, optional
         End of the integration [s] (default ``times[-1]``).
 
@@ -347,7 +348,7 @@ def run_system(
         y = seg.y_end
         first = seg.stats["last_step"]
         if progress is not None:
-            progress(b / duration)
+            progress(b, duration)
     return states
 
 
@@ -365,7 +366,7 @@ def _run_switch(system, init, times, duration, rtol, progress):
         rtol=rtol,
     )
     if progress is not None:
-        progress(1.0)
+        progress(duration, duration)
     return res.states, np.asarray(res.stick, dtype=bool), np.asarray(res.friction_force)
 
 

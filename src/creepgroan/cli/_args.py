@@ -6,11 +6,10 @@ from __future__ import annotations
 import contextlib
 import inspect
 import os
-import sys
 
 import numpy as np
 
-from creepgroan.cli._common import integer, number
+from creepgroan.cli._common import integer, number, parse_range
 from creepgroan.errors import ParameterError
 
 
@@ -47,8 +46,6 @@ def pair(
 
 def values(option: str, text: str) -> tuple[float, ...]:
     """``A:B:N`` (N values from A to B) or one number ``X`` (>= 0)."""
-    from creepgroan.cli.map import parse_range
-
     if ":" in text:
         a, b, n = parse_range(option, text)
         return tuple(float(x) for x in np.linspace(a, b, n)) if n > 1 else (a,)
@@ -102,30 +99,6 @@ def envelope(args, kind: str, speeds, loads):
     if p_hi > loads[-1] + eps:
         raise ParameterError("--envelope", "the operating envelope must lie inside the map grid")
     return env
-
-
-@contextlib.contextmanager
-def progress_meter(desc: str, enabled: bool = True):
-    """A progress callable ``f(fraction)`` drawing a tqdm bar on stderr (on a terminal and
-    outside CI), or None when ``enabled`` is false; the bar is closed on exit."""
-    if not enabled:
-        yield None
-        return
-    from tqdm import tqdm
-
-    bar = tqdm(total=1000, desc=desc, unit="‰", file=sys.stderr, leave=False,
-               disable=None if os.environ.get("CI") is None else True)  # fmt: skip
-    done = [0]
-
-    def update(fraction: float) -> None:
-        n = int(fraction * 1000)
-        bar.update(n - done[0])
-        done[0] = n
-
-    try:
-        yield update
-    finally:
-        bar.close()
 
 
 def add_model_and_grid(p, *, ranges_only: bool) -> None:

@@ -295,3 +295,23 @@ def save_figure(fig, path: str, *, dpi: int = 150) -> None:
     from creepgroan.plot.files import save_figure as save
 
     save(fig, path, dpi=dpi)
+
+
+def parse_range(option: str, text: str) -> tuple[float, float, int]:
+    """``A:B:N`` -> (A, B, N): N points from A to B inclusive."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ParameterError(option, f"expected A:B:N (N points from A to B), got {text!r}")
+    a = number(option, parts[0], nonnegative=True)
+    b = number(option, parts[1], nonnegative=True)
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise ParameterError(option, f"N must be an integer >= 1, got {parts[2]!r}") from None
+    if n < 1:
+        raise ParameterError(option, f"N must be >= 1, got {n}")
+    if n > 1 and not b > a:
+        raise ParameterError(option, f"needs B > A for N > 1, got {text!r}")
+    if n == 1 and a != b:
+        raise ParameterError(option, "N = 1 needs A = B")
+    return a, b, n

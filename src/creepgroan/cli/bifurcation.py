@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from creepgroan.cli._common import parse_range
 from creepgroan.errors import ParameterError
 
 #: Most points of a sweep (each one is a cycle search).
@@ -37,7 +38,6 @@ def _value_or_sweep(option: str, text: str | None, log: bool):
     import numpy as np
 
     from creepgroan.cli._common import number
-    from creepgroan.cli.map import parse_range
 
     if text is None:
         return None

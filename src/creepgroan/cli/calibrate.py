@@ -120,13 +120,11 @@ def run(args) -> int:
             method=args.method,
             seed=seed,
             leave_one_out=not args.no_loo,
-            progress=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
+            log=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
         )
         print(result.summary())
         if plot is not None:
-            from creepgroan.plot.calibration import plot_calibration
-
-            save_figure(plot_calibration(result, result.boundary_curves()), plot)
+            save_figure(result.plot(), plot)
         if out is not None:
             Path(out).write_text(result.to_toml(), encoding="utf-8")
     if args.out:

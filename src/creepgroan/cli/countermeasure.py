@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 
 from creepgroan.cli import _args as a
+from creepgroan.progress import ProgressBar
 
 # (flag, keyword of the study function, metavar, parser of _args.PARSERS, help)
 _MAPS = [
@@ -91,8 +92,8 @@ def run(args) -> int:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         model = resolve_model(args.model, args.set)
-        with a.progress_meter(args.measure, long) as meter, a.located(options):
-            if meter is not None:
+        with ProgressBar(args.measure, enabled=long) as meter, a.located(options):
+            if long:
                 kwargs["progress"] = meter
             result = study(model, *lead, **axes, **kwargs)
         if out is not None:

@@ -6,7 +6,6 @@ Registered in ``creepgroan.cli.main.COMMANDS`` as ``"detect": "creepgroan.cli.de
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from creepgroan.cli._common import number
 
@@ -59,17 +58,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def check_plot_path(path: str) -> Path:
-    """Fail early if ``path`` is not a writable picture file name (.png, .pdf, .svg)."""
-    from creepgroan.cli._common import PICTURES
-    from creepgroan.errors import ParameterError
-    from creepgroan.io.netcdf import check_writable
-
-    if Path(path).suffix.lower() not in PICTURES:
-        raise ParameterError("--plot", f"expected a .png (or .pdf, .svg) file name, got {path!r}")
-    return check_writable(path, "--plot")
-
-
 def run(args) -> int:
     from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
     from creepgroan.errors import ParameterError
@@ -103,11 +91,8 @@ def run(args) -> int:
             )
         detection = detect(ds, speed=speed, radius=radius, k=k, cutoff=cutoff, rate=args.rate)
         if plot is not None:
-            from creepgroan.plot.measurements import plot_events
-
-            save_figure(plot_events(ds, detection), plot)
+            save_figure(detection.plot(), plot)
         if out is not None:
-            write_netcdf(detection.to_dataset(ds), out)
-    for line in detection.lines():
-        print(line)
+            write_netcdf(detection.to_dataset(), out)
+    print(detection.summary())
     return 0

@@ -9,10 +9,9 @@ and, with an ABS, also without it. Prints one line per case with both groan time
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 
 from creepgroan.errors import ParameterError
+from creepgroan.progress import ProgressBar
 
 #: Model parameters a map read with ``--map`` must share with the manoeuvre's brake.
 _MAP_KEYS = ("shaft.", "pad.", "friction.", "brake.pressure_area", "structure", "friction_law")
@@ -70,6 +69,7 @@ def _check_map(groan_map, model, path: str) -> None:
 
 def run(args) -> int:
     from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer
+    from creepgroan.countermeasures.vehicle import manoeuvre_summary
 
     workers = None
     if args.workers is not None:
@@ -78,8 +78,7 @@ def run(args) -> int:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         ds = _run(args, workers, out, plot)
-    for line in summary_lines(ds):
-        print(line)
+    print(manoeuvre_summary(ds))
     return 0
 
 
@@ -98,7 +97,7 @@ def _run(args, workers: int | None, out: str | None, plot: str | None):
 
         grid = spec.map_grid or default_map_grid(man)
         groan_map = creep_groan_map(man.model, grid, workers=workers)
-    bar = _Progress()
+    bar = ProgressBar("manoeuvre", "case")
     try:
         ds = run_manoeuvre(
             man, groan_map, spec.settings, compare_abs=spec.compare_abs, progress=bar
@@ -114,55 +113,3 @@ def _run(args, workers: int | None, out: str | None, plot: str | None):
 
         save_manoeuvre_plot(ds, plot)
     return ds
-
-
-def summary_lines(ds) -> list[str]:
-    """One line per case: both groan times, their difference against the tolerance, bursts."""
-    out = []
-    name = ds.attrs.get("manoeuvre_name", "") or "manoeuvre"
-    for case in ds["case"].values:
-        sel = ds.sel(case=case)
-        t_map = float(sel["groan_time_map"])
-        t_sim = float(sel["groan_time_coupled"])
-        tol = float(sel["groan_time_tolerance"])
-        verdict = "agree" if bool(sel["groan_times_agree"]) else "differ"
-        label = name if str(case) == "manoeuvre" else f"{name} {str(case).replace('_', ' ')}"
-        line = (
-            f"{label}: groan {t_map:.2f} s (map, region-II memory), {t_sim:.2f} s (coupled); "
-            f"difference {t_sim - t_map:+.2f} s, tolerance {tol:.2f} s: {verdict}; "
-            f"bursts {int(sel['groan_bursts'])} (longest {float(sel['longest_burst']):.2f} s); "
-            f"pad acceleration peak {float(sel['pad_acceleration_peak']):.3g} m/s^2"
-        )
-        frac = float(sel["path_outside_map_fraction"])
-        if frac > 0:
-            line += f"; {100 * frac:.0f} % of the path outside the map"
-        out.append(line)
-    return out
-
-
-class _Progress:
-    """tqdm on stderr fed with the fraction done."""
-
-    def __init__(self) -> None:
-        self._bar = None
-        self._done = 0
-
-    def __call__(self, fraction: float) -> None:
-        if self._bar is None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                total=1000,
-                desc="manoeuvre",
-                unit="‰",
-                file=sys.stderr,
-                leave=False,
-                disable=None if os.environ.get("CI") is None else True,
-            )
-        n = int(fraction * 1000)
-        self._bar.update(max(n - self._done, 0))
-        self._done = max(n, self._done)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()

@@ -6,7 +6,9 @@ import argparse
 import os
 import sys
 
+from creepgroan.cli._args import add_model_and_grid
 from creepgroan.errors import ParameterError
+from creepgroan.progress import ProgressBar
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -19,13 +21,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "and 4 (unstable, pure slip oscillation). A:B:N means N points from A to B."
         ),
     )
-    p.add_argument("model", metavar="MODEL", help="preset name or .toml model file")
-    p.add_argument("--speed", metavar="A:B:N", required=True, help="motor speeds [rad/s]")
-    load = p.add_mutually_exclusive_group(required=True)
-    load.add_argument("--pressure", metavar="A:B:M", help="brake pressures [bar]")
-    load.add_argument("--normal-force", metavar="A:B:M", help="normal forces [N]")
-    p.add_argument("--out", metavar="FILE.nc", help="write the map as NetCDF")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the map")
+    add_model_and_grid(p, ranges_only=True)
     p.add_argument("--workers", metavar="K", help="local worker processes (all cores)")
     p.add_argument(
         "--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:port) to run tiles on"
@@ -48,37 +44,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--exhaustive", action="store_true", help="full cycle search at every cell (the check)"
     )
     p.add_argument("--rtol", default="1e-6", help="integrator tolerance of the cycle search")
-    p.add_argument(
-        "--set",
-        metavar="SECTION.KEY=VALUE",
-        action="append",
-        default=[],
-        help="override a model-file value (repeatable)",
-    )
     p.set_defaults(run=run)
     return p
-
-
-def parse_range(option: str, text: str) -> tuple[float, float, int]:
-    """``A:B:N`` -> (A, B, N): N points from A to B inclusive."""
-    from creepgroan.cli._common import number
-
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise ParameterError(option, f"expected A:B:N (N points from A to B), got {text!r}")
-    a = number(option, parts[0], nonnegative=True)
-    b = number(option, parts[1], nonnegative=True)
-    try:
-        n = int(parts[2])
-    except ValueError:
-        raise ParameterError(option, f"N must be an integer >= 1, got {parts[2]!r}") from None
-    if n < 1:
-        raise ParameterError(option, f"N must be >= 1, got {n}")
-    if n > 1 and not b > a:
-        raise ParameterError(option, f"needs B > A for N > 1, got {text!r}")
-    if n == 1 and a != b:
-        raise ParameterError(option, "N = 1 needs A = B")
-    return a, b, n
 
 
 def run(args) -> int:
@@ -92,7 +59,7 @@ def run(args) -> int:
         check_map_size,
         creep_groan_map,
     )
-    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer, number
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer, number, parse_range
     from creepgroan.errors import Terminated
     from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
@@ -127,7 +94,7 @@ def run(args) -> int:
             kind,
         )
         options = MapOptions(exhaustive=args.exhaustive, cycle=CycleSettings(rtol=rtol))
-        bar = _Progress()
+        bar = ProgressBar("map tiles", "tile")
         try:
             ds = creep_groan_map(
                 model,
@@ -140,7 +107,7 @@ def run(args) -> int:
                 progress=bar,
                 force=args.force,
                 cluster_timeout=cluster_timeout,
-                notify=bar.message,
+                notify=_notice,
             )
         except KeyboardInterrupt as exc:
             bar.close()
@@ -181,30 +148,5 @@ def _kept(checkpoint: str | None) -> str:
     return f"{n} finished tiles are kept in {checkpoint!r}; run again with --resume to continue"
 
 
-class _Progress:
-    """tqdm over tiles on stderr (with ETA)."""
-
-    def __init__(self) -> None:
-        self._bar = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self._bar is None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                total=total,
-                desc="map tiles",
-                file=sys.stderr,
-                leave=False,
-                disable=None if os.environ.get("CI") is None else True,
-            )
-        self._bar.n = done
-        self._bar.refresh()
-
-    def message(self, text: str) -> None:
-        print(f"map: {text}", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None
+def _notice(text: str) -> None:
+    print(f"map: {text}", file=sys.stderr, flush=True)

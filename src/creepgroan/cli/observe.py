@@ -88,99 +88,42 @@ def parse_poles(text: str) -> list[complex]:
     return poles
 
 
+_FLAGS = [
+    (flag, keyword, None, None, None)
+    for flag, keyword in (("--outputs", "outputs"), ("--discretization", "discretization"),
+                          ("--stick-tolerance", "stick_tolerance"), ("--bandwidth", "bandwidth"))
+]  # fmt: skip
+
+
 def run(args) -> int:
-
-    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, number
-    from creepgroan.identify.observer import (
-        DISCRETIZATIONS,
-        OUTPUTS,
-    )
-
-    if args.outputs not in OUTPUTS:
-        raise ParameterError("--outputs", f"unknown {args.outputs!r}; allowed: angle+rate, angle")
-    if args.discretization not in DISCRETIZATIONS:
-        raise ParameterError(
-            "--discretization",
-            f"unknown {args.discretization!r}; allowed: {', '.join(DISCRETIZATIONS)}",
-        )
-    tol = number("--stick-tolerance", args.stick_tolerance, positive=True)
-    if not tol < 1:
-        raise ParameterError("--stick-tolerance", f"must lie in (0, 1), got {args.stick_tolerance}")
-    with Outputs() as outs:
-        out = outs.file("--out", args.out, NETCDF)
-        plot = outs.file("--plot", args.plot, PICTURES)
-        lines = _observe(args, tol, out, plot)
-    for line in lines:
-        print(line)
-    return 0
-
-
-def _observe(args, tol: float, out_path: str | None, plot_path: str | None) -> list[str]:
-    import numpy as np
-
-    from creepgroan.cli._common import number, save_figure
-    from creepgroan.cli.identify import read_record
-    from creepgroan.identify.bristle import prepare_record
-    from creepgroan.identify.observer import compare_friction, default_poles, observe
+    from creepgroan.cli._args import located
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, number, save_figure
+    from creepgroan.identify.observation import observe_record
     from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
 
-    model = resolve_model(args.model, args.set)
-    poles = None
+    options = {
+        "outputs": args.outputs,
+        "discretization": args.discretization,
+        "stick_tolerance": number("--stick-tolerance", args.stick_tolerance, positive=True),
+        "gains": "thesis" if args.thesis_gains else "place",
+        "window": args.window,
+        "channels": args.channels,
+    }
     if args.poles:
-        poles = parse_poles(args.poles)
+        options["poles"] = parse_poles(args.poles)
     elif args.bandwidth:
-        poles = default_poles(
-            model.structure.shaft, number("--bandwidth", args.bandwidth, positive=True)
-        )
-    compare = [resolve_model(m) for m in (args.compare or [])] or [model]
-    data = read_record(args.data, channels=args.channels)
-    record = prepare_record(data, model, window=args.window)
-    observed = observe(
-        record,
-        model,
-        poles=poles,
-        gains="thesis" if args.thesis_gains else "place",
-        outputs=args.outputs,
-        discretization=args.discretization,
-        stick_tolerance=tol,
-    )
-    names = {}
-    for m in compare:
-        key = m.name or "model"
-        while key in names:
-            key += "'"
-        names[key] = m
-    table = compare_friction(observed, names, record)
-    if out_path is not None:
-        out = observed.copy()
-        for name in ("slip_mean", "stick_max", "stick_min", "rms_difference"):
-            out[f"comparison_{name}"] = table[name]
-        out["comparison_relative_rms_difference"] = table["relative_rms_difference"]
-        out["comparison_friction_force"] = table["friction_force"]
-        out = out.assign_coords(source=("source", np.asarray(table["source"].values, dtype=str)))
-        write_netcdf(out, out_path)
-    if plot_path is not None:
-        from creepgroan.plot.identify import plot_observed_friction
-
-        save_figure(plot_observed_friction(observed, table), plot_path)
-    poles_txt = ", ".join(
-        f"{re:.4g}" if im == 0 else f"{re:.4g}{im:+.4g}j"
-        for re, im in zip(observed.attrs["poles_real"], observed.attrs["poles_imag"], strict=True)
-    )
-    stick = np.asarray(observed["stick"].values, dtype=bool)
-    conv = np.asarray(observed["converged"].values, dtype=bool)
-    settle_ms = 1e3 * observed.attrs["settling_time"]
-    fraction = stick[conv].mean() if conv.any() else float("nan")
-    lines = [
-        f"observer poles [rad/s]: {poles_txt}  settling: {settle_ms:.3g} ms"
-        f"  stick fraction: {fraction:.3f}",
-        f"{'source':<24}{'slip mean [N]':>15}{'stick max [N]':>15}{'RMS diff [N]':>14}{'[%]':>8}",
-    ]
-    for i, src in enumerate(table["source"].values):
-        lines.append(
-            f"{src!s:<24}{table['slip_mean'].values[i]:>15.2f}{table['stick_max'].values[i]:>15.2f}"
-            f"{table['rms_difference'].values[i]:>14.2f}"
-            f"{100 * table['relative_rms_difference'].values[i]:>8.2f}"
-        )
-    return lines
+        options["bandwidth"] = number("--bandwidth", args.bandwidth, positive=True)
+    with Outputs() as outs:
+        out = outs.file("--out", args.out, NETCDF)
+        plot = outs.file("--plot", args.plot, PICTURES)
+        model = resolve_model(args.model, args.set)
+        compare = [resolve_model(m) for m in (args.compare or [])]
+        with located(_FLAGS):
+            result = observe_record(args.data, model, compare=compare, **options)
+        if out is not None:
+            write_netcdf(result.to_dataset(), out)
+        if plot is not None:
+            save_figure(result.plot(), plot)
+    print(result.summary())
+    return 0

@@ -6,13 +6,10 @@ Registered in ``creepgroan.cli.main.COMMANDS`` as ``"ramp": "creepgroan.cli.ramp
 from __future__ import annotations
 
 import argparse
-import os
-import sys
-import tempfile
-from pathlib import Path
 
 from creepgroan.cli._args import pair
 from creepgroan.cli._common import number
+from creepgroan.progress import ProgressBar
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -77,17 +74,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _check_plot_path(path: str) -> Path:
-    """Fail early if ``path`` is not a writable picture file name (.png, .pdf, .svg)."""
-    from creepgroan.cli.detect import check_plot_path
-
-    return check_plot_path(path)
+#: Flags and the keywords of :func:`~creepgroan.analysis.ramps.ramp_experiment` they set.
+_FLAGS = (
+    ("--ramp-time", "ramp_time"),
+    ("--hold", "hold"),
+    ("--disturbance", "disturbance"),
+    ("--threshold", "threshold"),
+    ("--at", "fixed"),
+    ("--sample-rate", "sample_rate"),
+)
 
 
 def run(args) -> int:
     from creepgroan.analysis.ramps import ramp_experiment
-    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, save_figure
-    from creepgroan.errors import ParameterError
+    from creepgroan.cli._args import located
+    from creepgroan.cli._common import NETCDF, PICTURES, Outputs, integer, save_figure
     from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
     from creepgroan.simulation import check_samples
@@ -101,92 +102,35 @@ def run(args) -> int:
     low, high = pair(
         option, text, form="a ramp A:B (low:high)", order="A < B (the ramp goes A -> B -> A)"
     )
-    if quantity == "speed" and low <= 0:
-        raise ParameterError("--speed", f"the ramp needs A > 0 rad/s, got {text!r}")
     ramp_time = number("--ramp-time", args.ramp_time, positive=True)
     hold = number("--hold", args.hold, nonnegative=True)
-    disturbance = number("--disturbance", args.disturbance, nonnegative=True)
-    if disturbance >= 0.1:
-        raise ParameterError("--disturbance", f"must lie in [0, 0.1), got {args.disturbance!r}")
-    threshold = number("--threshold", args.threshold, positive=True)
-    if threshold > 1:
-        raise ParameterError("--threshold", f"must lie in (0, 1], got {args.threshold!r}")
     sample_rate = number("--sample-rate", args.sample_rate, positive=True)
-    rtol = number("--rtol", args.rtol, positive=True)
-    try:
-        seed = int(args.seed)
-    except ValueError:
-        raise ParameterError("--seed", f"expected an integer, got {args.seed!r}") from None
-    fixed = None
+    options = {
+        "hold": hold,
+        "disturbance": number("--disturbance", args.disturbance, nonnegative=True),
+        "seed": integer("--seed", args.seed),
+        "threshold": number("--threshold", args.threshold, positive=True),
+        "sample_rate": sample_rate,
+        "rtol": number("--rtol", args.rtol, positive=True),
+    }
     if args.at is not None:
-        fixed = number("--at", args.at, positive=quantity != "speed", nonnegative=True)
+        options["fixed"] = number("--at", args.at, positive=quantity != "speed", nonnegative=True)
     duration = 2 * ramp_time + hold
     check_samples(duration, sample_rate, force=args.force, where="--sample-rate")
     with Outputs() as outs:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         model = resolve_model(args.model, args.set)
-        if quantity == "pressure" and model.pressure_area is None:
-            raise ParameterError(
-                "--pressure", "the model has no [brake] pressure_area; ramp --normal-force instead"
-            )
-        bar = _Progress() if duration >= 5 else None
-        try:
-            result = ramp_experiment(
-                model,
-                quantity,
-                low,
-                high,
-                ramp_time,
-                hold=hold,
-                fixed=fixed,
-                disturbance=disturbance,
-                seed=seed,
-                threshold=threshold,
-                sample_rate=sample_rate,
-                rtol=rtol,
-                progress=bar,
-            )
-        finally:
-            if bar is not None:
-                bar.close()
+        flags = [(f, k, None, None, None) for f, k in _FLAGS] + [
+            (option, "ramp", None, None, None),
+            (option, "brake.pressure_area", None, None, None),
+        ]
+        with ProgressBar("ramp", "s", enabled=duration >= 5) as bar, located(flags):
+            result = ramp_experiment(model, quantity, low, high, ramp_time, progress=bar, **options)
         if plot is not None:
             save_figure(result.plot(), plot)
         if out is not None:
             write_netcdf(result.to_dataset(), out)
-    for line in result.lines():
+    for line in result.lines():  # summary(), line by line
         print(line)
     return 0
-
-
-def _render(fig, path: Path) -> str:
-    """Save ``fig`` to a temporary file beside ``path`` (renamed once everything succeeded)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=150, format=path.suffix.lstrip(".").lower())
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return tmp
-
-
-class _Progress:
-    """A tqdm bar on stderr fed with the fraction done."""
-
-    def __init__(self) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=1000, desc="ramp", unit="‰", file=sys.stderr, leave=False)
-        self._done = 0
-
-    def __call__(self, fraction: float) -> None:
-        n = int(fraction * 1000)
-        self._bar.update(n - self._done)
-        self._done = n
-
-    def close(self) -> None:
-        self._bar.close()

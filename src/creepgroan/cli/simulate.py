@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from creepgroan.cli._common import level, number
+from creepgroan.progress import ProgressBar
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -81,8 +81,7 @@ def run(args) -> int:
         speed = level("--speed", args.speed, duration)
         pressure = level("--pressure", args.pressure, duration)
         normal_force = level("--normal-force", args.normal_force, duration)
-        progress = _progress_bar(duration) if duration >= 5 else None
-        try:
+        with ProgressBar("simulate", "s", enabled=duration >= 5) as progress:
             ds = simulate(
                 model,
                 duration,
@@ -96,9 +95,6 @@ def run(args) -> int:
                 solver=SOLVERS[args.solver](),
                 force=args.force,
             )
-        finally:
-            if progress is not None:
-                progress.close()
         if out is not None:
             write_netcdf(ds, out)
         if plots is not None:
@@ -109,21 +105,3 @@ def run(args) -> int:
 
     print(summarize(ds).line())
     return 0
-
-
-class _progress_bar:
-    """A tqdm bar on stderr fed with the fraction done."""
-
-    def __init__(self, duration: float) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=1000, desc="simulate", unit="‰", file=sys.stderr, leave=False)
-        self._done = 0
-
-    def __call__(self, fraction: float) -> None:
-        n = int(fraction * 1000)
-        self._bar.update(n - self._done)
-        self._done = n
-
-    def close(self) -> None:
-        self._bar.close()

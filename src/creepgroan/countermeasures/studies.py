@@ -10,7 +10,7 @@ functions' own; the command line shows and uses the same.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import xarray as xr
@@ -37,6 +37,7 @@ from creepgroan.countermeasures.dither import (
 )
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel
+from creepgroan.progress import Progress
 
 __all__ = ["StudyResult", "damping", "dither", "excite", "sweep"]
 
@@ -93,7 +94,7 @@ def dither(
     disturbance: float = 1e-3,
     seed: int = 0,
     workers: int | None = None,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
 ) -> VoltageRampResult | StudyResult:
     """The averaged active pad or carrier (thesis 6.1).
 

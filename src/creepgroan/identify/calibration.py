@@ -636,7 +636,7 @@ def calibrate(
     leave_one_out: bool = True,
     max_iterations: int = 15,
     max_generations: int = 15,
-    progress: Callable[[str], None] | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> Calibration:
     """Fit model-file parameters of ``model`` to measured critical points (module docstring).
 
@@ -661,7 +661,7 @@ def calibrate(
         Steps of the local method.
     max_generations : int
         Of differential evolution.
-    progress : callable, optional
+    log : callable, optional
         Called with a line of text at each stage.
 
     Returns
@@ -700,7 +700,7 @@ def calibrate(
                 "the model has no [brake] pressure_area; give normal_force [N] points",
             )
     ev = _Evaluator(space, points, BOUNDARY_TOL)
-    say = progress or (lambda _s: None)
+    say = log or (lambda _s: None)
     ev.residuals(space.start)  # locates every missing boundary at its row, at the start
     say(f"start: {len(points)} points, free {', '.join(space.keys)}")
     theta0 = np.zeros(k)

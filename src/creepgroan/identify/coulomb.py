@@ -263,6 +263,8 @@ class CoulombIdentification:
         Mean motor speed [rad/s].
     segmentation : Segmentation
         The stick/slip phases the fit started from.
+    record : xarray.Dataset or None
+        The measurement it was identified from (what :meth:`plot` draws).
     """
 
     method: str
@@ -287,6 +289,7 @@ class CoulombIdentification:
     damping: float
     speed: float
     segmentation: Segmentation = field(repr=False)
+    record: xr.Dataset | None = field(default=None, repr=False, compare=False)
 
     @property
     def mu_static(self) -> float:
@@ -302,11 +305,14 @@ class CoulombIdentification:
         """The short report (:meth:`lines`)."""
         return "\n".join(self.lines())
 
-    def plot(self, record: xr.Dataset):
+    def plot(self, record: xr.Dataset | None = None):
         """Fig. 4.1: the phase portrait with the stick entries and exits of ``record`` (the
-        Dataset it was identified from)."""
+        Dataset it was identified from; default :attr:`record`)."""
         from creepgroan.plot.measurements import plot_coulomb_identification
 
+        record = self.record if record is None else record
+        if record is None:
+            raise ParameterError("record", "give the record the identification was read from")
         return plot_coulomb_identification(record, self)
 
     def lines(self) -> list[str]:
@@ -622,4 +628,5 @@ def identify_coulomb(
         damping=float(sh.damping),
         speed=float(np.mean(seg.speed)),
         segmentation=seg,
+        record=ds,
     )

@@ -8,14 +8,12 @@ point's relative residual and its leave-one-out error.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from matplotlib.figure import Figure
 
 from creepgroan.plot.measurements import C12_COLOR, C23_COLOR
 
-__all__ = ["plot_calibration", "save_calibration_plot"]
+__all__ = ["plot_calibration"]
 
 
 def plot_calibration(result, curves: dict) -> Figure:
@@ -61,17 +59,3 @@ def plot_calibration(result, curves: dict) -> Figure:
     axr.legend(fontsize=8)
     axr.grid(alpha=0.3, axis="x")
     return fig
-
-
-def save_calibration_plot(result, path, *, dpi: int = 150) -> Path:
-    """Compute the boundary curves, draw and save the picture (PNG)."""
-    fig = plot_calibration(result, result.boundary_curves())
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
-        fig.savefig(tmp, dpi=dpi)
-        tmp.replace(path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path

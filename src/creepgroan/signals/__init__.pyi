@@ -5,11 +5,11 @@ from .derivative import lowpass as lowpass
 from .derivative import torsion_rate as torsion_rate
 from .events import Detection as Detection
 from .events import GroanEvent as GroanEvent
-from .events import Segmentation as Segmentation
 from .events import detect as detect
 from .events import find_events as find_events
 from .events import pad_impulses as pad_impulses
-from .events import segment_stick_slip as segment_stick_slip
+from .segmentation import Segmentation as Segmentation
+from .segmentation import segment_stick_slip as segment_stick_slip
 from .spectrum import amplitude_spectrum as amplitude_spectrum
 from .spectrum import dominant_frequency as dominant_frequency
 from .spectrum import find_peaks as find_peaks

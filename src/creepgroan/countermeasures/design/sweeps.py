@@ -5,7 +5,7 @@ parsing of ``KEY=V1,V2,...`` items.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -15,6 +15,7 @@ from creepgroan.countermeasures.design.variants import _map_of, parameter_value,
 from creepgroan.errors import CreepgroanError, ParameterError
 from creepgroan.models import BrakeModel
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress
 
 # ---------------------------------------------------------------------------------------------
 # parameter sweeps
@@ -28,7 +29,7 @@ def parameter_sweep(
     *,
     options=None,
     workers: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Rank design variants by the risk figure: one parameter changed at a time.
 

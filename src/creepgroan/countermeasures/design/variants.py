@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -20,6 +20,7 @@ from creepgroan.errors import ParameterError
 from creepgroan.io.model_file import loads_model
 from creepgroan.models import BrakeModel
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress
 
 # ---------------------------------------------------------------------------------------------
 # variants and critical speeds
@@ -114,7 +115,7 @@ def compare_variants(
     workers: int | None = None,
     critical_pressure: float | None = None,
     critical_bracket: tuple[float, float] = (0.05, 1.5),
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Maps, risk figures and critical speeds of brake variants (Fig. 6.9, 6.11).
 
@@ -230,7 +231,7 @@ def damping_study(
     workers: int | None = None,
     critical_pressure: float | None = 8.0,
     critical_bracket: tuple[float, float] = (0.05, 1.5),
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Shaft damping as a countermeasure (thesis 6.2, Fig. 6.9, 6.11).
 

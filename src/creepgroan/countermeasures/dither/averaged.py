@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +23,7 @@ from creepgroan.analysis.stability import stability
 from creepgroan.errors import ParameterError, SuspiciousParameterWarning
 from creepgroan.friction import FrictionLaw
 from creepgroan.models import BrakeModel
+from creepgroan.progress import Progress
 from creepgroan.simulation import model_attributes
 
 #: Directions of the vibration: the active pad (normal) and the active carrier (tangential).
@@ -248,7 +249,7 @@ def dither_maps(
     pad: ActivePad | None = None,
     options=None,
     workers: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Maps of creep groan over (speed, load) at several dither amplitudes.
 

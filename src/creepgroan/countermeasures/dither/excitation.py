@@ -5,7 +5,7 @@ simulation, the critical excitation amplitude and the study against the averaged
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +15,7 @@ from creepgroan.analysis.ramps import stick_slip_reference
 from creepgroan.countermeasures.dither.averaged import _direction, critical_amplitudes
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
+from creepgroan.progress import Progress
 from creepgroan.simulation import (
     compile_model,
     initial_state,
@@ -263,7 +264,7 @@ def excitation_study(
     duration: float = 1.5,
     observe: float = 0.3,
     rtol: float = 1e-6,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Time-domain critical excitation over frequency, beside the averaged model's.
 

@@ -7,7 +7,6 @@ See :mod:`creepgroan.countermeasures.dither` for the method.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,6 +29,7 @@ from creepgroan.countermeasures.dither.averaged import (
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress
 from creepgroan.signals.groan import (
     MIN_DURATION_WINDOWS,
     detect_groan,
@@ -212,7 +212,7 @@ def voltage_ramp(
     sample_rate: float = 2000.0,
     rtol: float = 1e-8,
     predict: bool = True,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
 ) -> VoltageRampResult:
     """Ramp the actuator voltage up and back down; detect ``U_c1`` and ``U_c2`` (Fig. 6.4).
 
@@ -254,7 +254,7 @@ def voltage_ramp(
         Also compute the averaged model's boundaries without a ramp
         (:func:`critical_amplitudes`).
     progress : callable, optional
-        Called with the fraction done.
+        ``progress(done, total)`` in simulated seconds (:mod:`creepgroan.progress`).
 
     Returns
     -------
@@ -362,7 +362,7 @@ def voltage_ramp(
         y = seg.y_end
         first = seg.stats["last_step"]
         if progress is not None:
-            progress(b / duration)
+            progress(b, duration)
     ds = to_dataset(model, base, times, states, None, None, 0.01)
     # The friction force (and the pad acceleration it drives) of each interval's own law;
     # the sliding velocity, hence the stick flag, does not depend on the law.

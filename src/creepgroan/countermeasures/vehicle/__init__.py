@@ -71,7 +71,11 @@ This module is part of the numerical core: it never imports matplotlib.
 
 from __future__ import annotations
 
-from creepgroan.countermeasures.vehicle.cosim import coupled_manoeuvre, run_manoeuvre
+from creepgroan.countermeasures.vehicle.cosim import (
+    coupled_manoeuvre,
+    manoeuvre_summary,
+    run_manoeuvre,
+)
 from creepgroan.countermeasures.vehicle.lookup import (
     RegionLookup,
     default_map_grid,
@@ -103,6 +107,7 @@ __all__ = [
     "groan_intervals",
     "groan_time",
     "groan_with_memory",
+    "manoeuvre_summary",
     "map_based_manoeuvre",
     "path_regions",
     "pedal_ramp_speed",

@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +31,7 @@ from creepgroan.countermeasures.vehicle.model import (
 from creepgroan.errors import ParameterError, SolverError
 from creepgroan.models import BAR, Schedule
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress, part
 from creepgroan.signals.groan import detect_groan
 from creepgroan.simulation import compile_model, initial_state, to_dataset
 from creepgroan.solvers.smooth import CompiledSystem, integrate, raise_failure
@@ -52,7 +52,7 @@ def coupled_manoeuvre(
     manoeuvre: Manoeuvre,
     settings: CouplingSettings | None = None,
     *,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Way (b): vehicle dynamics and the brake model's stick-slip, integrated together.
 
@@ -67,7 +67,7 @@ def coupled_manoeuvre(
         Its brake model needs a smooth friction law (bristle, Dahl, ...).
     settings : CouplingSettings, optional
     progress : callable, optional
-        Called with the fraction done (0..1).
+        ``progress(done, total)`` in simulated seconds (:mod:`creepgroan.progress`).
 
     Returns
     -------
@@ -227,7 +227,7 @@ def coupled_manoeuvre(
         press_v.extend(pk[1:].tolist())
         k0 = stop
         if progress is not None:
-            progress(t1 / duration)
+            progress(t1, duration)
 
     full = model.at(
         speed=Schedule(tuple(speed_t), tuple(speed_v)),
@@ -331,7 +331,7 @@ def run_manoeuvre(
     settings: CouplingSettings | None = None,
     *,
     compare_abs: bool = True,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
 ) -> xr.Dataset:
     """Both groan times of a manoeuvre (with an ABS: with and without it), in one Dataset.
 
@@ -344,7 +344,7 @@ def run_manoeuvre(
     compare_abs : bool, default True
         With an ABS, also run the manoeuvre without it (case ``without_abs``).
     progress : callable, optional
-        Fraction done (0..1).
+        ``progress(done, total)`` over the cases (a fraction of a case while it runs).
 
     Returns
     -------
@@ -365,13 +365,8 @@ def run_manoeuvre(
         cases = [("with_abs" if manoeuvre.abs is not None else "manoeuvre", manoeuvre)]
     done = []
     for i, (name, man) in enumerate(cases):
-
-        def part(f, i=i):
-            if progress is not None:
-                progress((i + f) / len(cases))
-
         path = map_based_manoeuvre(man, groan_map, step=settings.path_step)
-        coupled = coupled_manoeuvre(man, settings, progress=part)
+        coupled = coupled_manoeuvre(man, settings, progress=part(progress, i, i + 1, len(cases)))
         done.append(_Case(name, man, path, coupled))
     parts = []
     for c in done:
@@ -480,3 +475,28 @@ def run_manoeuvre(
             }
         )
     return out
+
+
+def manoeuvre_summary(ds: xr.Dataset) -> str:
+    """What ``creepgroan manoeuvre`` prints for a :func:`run_manoeuvre` Dataset: one line per
+    case with both groan times, their difference against the tolerance, the bursts."""
+    out = []
+    name = ds.attrs.get("manoeuvre_name", "") or "manoeuvre"
+    for case in ds["case"].values:
+        sel = ds.sel(case=case)
+        t_map = float(sel["groan_time_map"])
+        t_sim = float(sel["groan_time_coupled"])
+        tol = float(sel["groan_time_tolerance"])
+        verdict = "agree" if bool(sel["groan_times_agree"]) else "differ"
+        label = name if str(case) == "manoeuvre" else f"{name} {str(case).replace('_', ' ')}"
+        line = (
+            f"{label}: groan {t_map:.2f} s (map, region-II memory), {t_sim:.2f} s (coupled); "
+            f"difference {t_sim - t_map:+.2f} s, tolerance {tol:.2f} s: {verdict}; "
+            f"bursts {int(sel['groan_bursts'])} (longest {float(sel['longest_burst']):.2f} s); "
+            f"pad acceleration peak {float(sel['pad_acceleration_peak']):.3g} m/s^2"
+        )
+        frac = float(sel["path_outside_map_fraction"])
+        if frac > 0:
+            line += f"; {100 * frac:.0f} % of the path outside the map"
+        out.append(line)
+    return "\n".join(out)

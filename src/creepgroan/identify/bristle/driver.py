@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time as _time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,6 +30,7 @@ from creepgroan.io.model_file import loads_model
 from creepgroan.models import BrakeModel, Operating, Schedule
 from creepgroan.models.brake import BAR
 from creepgroan.models.serialize import dump_model
+from creepgroan.progress import Progress, ProgressBar
 
 # ---------------------------------------------------------------------------------------------
 # result
@@ -277,25 +278,6 @@ def _polish(problem: _WithInitialState, v0, rtol: float, max_nfev: int):
     )
 
 
-def _tqdm_progress(desc: str, best: Callable[[], float]):
-    """A tqdm bar on stderr fed ``(done, total)``, showing the best ``W`` so far."""
-    from tqdm import tqdm
-
-    bar = {"bar": None}
-
-    def progress(done: int, total: int) -> None:
-        if bar["bar"] is None:
-            bar["bar"] = tqdm(total=total, desc=desc, unit="sim", leave=False)
-        b = bar["bar"]
-        b.total = max(b.total, done)
-        b.update(done - b.n)
-        b.set_postfix_str(f"W={best():.4g}", refresh=False)
-        if done >= b.total:
-            b.close()
-
-    return progress
-
-
 def identify_bristle(
     data: xr.Dataset | Record,
     model: BrakeModel,
@@ -313,7 +295,7 @@ def identify_bristle(
     shaft_damping: bool = True,
     weak_threshold: float = 0.3,
     require_stick_start: bool = True,
-    progress: bool | Callable[[int, int], None] | None = None,
+    progress: bool | Progress | None = None,
 ) -> BristleIdentification:
     """Identify ``X = (mu_d, mu_s - mu_d, v_s, sigma0, sigma1)`` from a record (thesis 4.2).
 
@@ -357,8 +339,8 @@ def identify_bristle(
     require_stick_start : bool
         Refuse a record that does not start in a stick phase (:func:`check_stick_start`).
     progress : bool or callable, optional
-        True: a tqdm bar on stderr; a callable gets ``(evaluations, budget)`` (the
-        signature of every counted progress in the package).
+        True: a :class:`creepgroan.progress.ProgressBar` on stderr; a callable is called
+        ``progress(evaluations, budget)`` (:mod:`creepgroan.progress`).
 
     Returns
     -------
@@ -387,12 +369,13 @@ def identify_bristle(
     )
     dim = len(PARAMETERS)
     best = {"W": math.inf}
+    bar = ProgressBar(f"identify ({algo.name})", "sim", lambda: f"W={best['W']:.4g}")
     if progress is True:
-        progress = _tqdm_progress(f"identify ({algo.name})", lambda: best["W"])
+        progress = bar
     elif progress is False:
         progress = None
     rng = np.random.default_rng(int(seed))
-    with _Evaluator(objective, space, workers, progress, algo.budget(dim), best) as evaluate:
+    with bar, _Evaluator(objective, space, workers, progress, algo.budget(dim), best) as evaluate:
         found = algo.minimize(evaluate, dim, rng)
         n_global = evaluate.n_evaluations
         if evaluate.best_u is not None and evaluate.best < found.fun:
