@@ -39,12 +39,9 @@ This module is part of the numerical core: it never imports matplotlib.
 
 from __future__ import annotations
 
-import copy
 import math
-import re
 import time
 import tomllib
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -56,6 +53,13 @@ import xarray as xr
 import creepgroan
 from creepgroan.errors import CreepgroanError, ParameterError
 from creepgroan.identify.boundaries import model_boundary
+from creepgroan.identify.calibration_space import (
+    ParameterSpace,
+    _Evaluator,
+    _fd_jacobian,
+    _key_value,
+    default_bounds,
+)
 from creepgroan.io.calibration_points import BOUNDARY_12, BOUNDARY_23, CalibrationPoint
 from creepgroan.io.model_file import apply_overrides, dump_model, parse_model
 from creepgroan.models import BrakeModel
@@ -71,186 +75,11 @@ __all__ = [
 
 #: Parameters fitted unless told otherwise (those the model has).
 DEFAULT_FREE = ("brake.pressure_area", "friction.mu_static", "friction.stribeck_velocity")
-#: Relative finite-difference step of the Jacobian.
-FD_STEP = 1e-2
 #: Relative tolerance of the I/II bisection during the fit.
 BOUNDARY_TOL = 2e-5
 WEAK_FACTOR = 1.5
 WEAK_CORRELATION = 0.95
 WEAK_SINGULAR = 1e-3
-
-#: Physical limits of some keys (a default bound never leaves them).
-_LIMITS = {
-    "friction.mu_static": (1e-3, 1.5),
-    "friction.mu_dynamic": (1e-3, 1.5),
-    "friction.stribeck_exponent": (0.25, 4.0),
-}
-
-
-def _key_value(tree: Mapping, key: str):
-
-    node = tree
-    for part in key.split("."):
-        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?", part)
-        if m is None or not isinstance(node, Mapping) or m.group(1) not in node:
-            return None
-        node = node[m.group(1)]
-        if m.group(2) is not None:
-            i = int(m.group(2))
-            if not isinstance(node, list) or i >= len(node):
-                return None
-            node = node[i]
-    return node
-
-
-class ParameterSpace:
-    """Free model-file keys of a model, in and out of the model.
-
-    Parameters
-    ----------
-    model : BrakeModel
-        The start model; its file tree is the template.
-    keys : sequence of str
-        Model-file keys (``brake.pressure_area``, ``friction.mu_static``, ``modes[1].alpha``).
-    bounds : mapping, optional
-        ``key -> (lo, hi)`` in the key's model-file unit; default :func:`default_bounds`.
-    """
-
-    def __init__(self, model: BrakeModel, keys: Sequence[str], bounds: Mapping | None = None):
-
-        if not keys:
-            raise ParameterError("--free", "give at least one parameter to fit")
-        if len(set(keys)) != len(keys):
-            raise ParameterError("--free", f"a key is given twice: {', '.join(keys)}")
-        self.model = model
-        self.tree = tomllib.loads(dump_model(model.replace(calibration=None)))
-        self.keys = tuple(keys)
-        start = []
-        for key in self.keys:
-            value = _key_value(self.tree, key)
-            if value is None:
-                raise ParameterError(
-                    f"--free {key}",
-                    f"not a parameter of this model (its keys: {', '.join(self.numeric_keys())})",
-                )
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ParameterError(f"--free {key}", f"not a number ({value!r}); cannot fit it")
-            if not value > 0:
-                raise ParameterError(
-                    f"--free {key}",
-                    f"the start value is {value!r}; a fitted parameter must start > 0 "
-                    "(set one with --set)",
-                )
-            start.append(float(value))
-        self.start = np.array(start)
-        bounds = dict(bounds or {})
-        for key in bounds:
-            if key not in self.keys:
-                raise ParameterError(f"--bounds {key}", f"not a free parameter ({', '.join(keys)})")
-        lo, hi = [], []
-        for key, p0 in zip(self.keys, self.start, strict=True):
-            a, b = bounds.get(key, default_bounds(key, p0))
-            if not (0 < a < b) or not (a <= p0 <= b):
-                raise ParameterError(
-                    f"--bounds {key}",
-                    f"needs 0 < lo < hi around the start value {p0:g}, got {a:g}:{b:g}",
-                )
-            lo.append(a)
-            hi.append(b)
-        self.lower = np.array(lo)
-        self.upper = np.array(hi)
-
-    def numeric_keys(self) -> list[str]:
-        out = []
-        for section, body in self.tree.items():
-            if section in ("meta", "operating", "model"):
-                continue
-            items = (
-                [(f"{section}[{i}]", b) for i, b in enumerate(body)]
-                if isinstance(body, list)
-                else [(section, body)]
-            )
-            for prefix, b in items:
-                for k, v in b.items():
-                    if isinstance(v, int | float) and not isinstance(v, bool):
-                        out.append(f"{prefix}.{k}")
-        return out
-
-    def values(self, theta) -> np.ndarray:
-        return self.start * np.exp(np.asarray(theta, dtype=float))
-
-    def theta(self, values) -> np.ndarray:
-        return np.log(np.asarray(values, dtype=float) / self.start)
-
-    @property
-    def theta_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.theta(self.lower), self.theta(self.upper)
-
-    def model_at(self, values, overrides: Sequence[str] = ()) -> BrakeModel:
-        """The model with the free parameters at ``values`` (and per-point overrides)."""
-
-        tree = copy.deepcopy(self.tree)
-        items = [f"{k}={float(v)!r}" for k, v in zip(self.keys, values, strict=True)]
-        tree = apply_overrides(tree, [*items, *overrides])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # mu_s < mu_d while searching: judged on the result
-            return parse_model(tree, self.model.name)
-
-
-def default_bounds(key: str, value: float) -> tuple[float, float]:
-    """Default bounds of a free parameter: a factor 10 either way, inside physical limits."""
-    lo, hi = value / 10.0, value * 10.0
-    if key in _LIMITS:
-        a, b = _LIMITS[key]
-        lo, hi = max(lo, min(a, value)), min(hi, max(b, value))
-    return lo, hi
-
-
-class _Evaluator:
-    """Residuals of the points for given parameters, with warm starts and a count."""
-
-    def __init__(self, space: ParameterSpace, points: Sequence[CalibrationPoint], rel_tol: float):
-        self.space = space
-        self.points = list(points)
-        self.rel_tol = rel_tol
-        self.guess: dict[int, float] = {}
-        self.evaluations = 0
-        self._cache: dict[tuple, np.ndarray] = {}
-
-    def predict(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
-        idx = range(len(self.points)) if indices is None else indices
-        key = (tuple(np.round(np.asarray(values, float), 15)), tuple(idx))
-        if key in self._cache:
-            return self._cache[key]
-        out = np.empty(len(idx))
-        models: dict[tuple, BrakeModel] = {}
-        for j, i in enumerate(idx):
-            pt = self.points[i]
-            if pt.overrides not in models:
-                models[pt.overrides] = self.space.model_at(values, pt.overrides)
-            y = model_boundary(models[pt.overrides], pt, self.guess.get(i), rel_tol=self.rel_tol)
-            self.guess[i] = y
-            out[j] = y
-            self.evaluations += 1
-        self._cache[key] = out
-        return out
-
-    def residuals(self, values, indices=None) -> np.ndarray:
-        idx = list(range(len(self.points))) if indices is None else list(indices)
-        y = self.predict(values, idx)
-        meas = np.array([self.points[i].measured for i in idx])
-        w = np.array([self.points[i].weight for i in idx])
-        return w * (y - meas) / meas
-
-
-def _fd_jacobian(fun, theta, r0, hi) -> np.ndarray:
-    cols = []
-    for k in range(theta.size):
-        h = FD_STEP if theta[k] + FD_STEP <= hi[k] else -FD_STEP
-        t = theta.copy()
-        t[k] += h
-        cols.append((fun(t) - r0) / h)
-    return np.column_stack(cols)
 
 
 def _fit(
