@@ -131,6 +131,6 @@ def run(args) -> int:
             save_figure(result.plot(), plot)
         if chart is not None:
             save_figure(result.chart(), chart)
-    print(f"wrote {args.out} ({len(result.kept)} [[modes]] tables)")
     print(result.summary())
+    print(f"wrote {args.out} ({len(result.kept)} [[modes]] tables)")
     return 0
