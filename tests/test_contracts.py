@@ -296,3 +296,51 @@ def test_every_public_result_class_offers_summary_to_dataset_and_plot_without_ar
             if required:
                 bad.append(f"{qualname}.{method}() requires {', '.join(required)}")
     assert not bad, "\n".join(bad)
+
+
+# ------------------------------------------------------------- the same defaults in both places
+
+DEFAULTS = [
+    # (argv, library function, {argparse dest: library keyword}) -- a consistency guard
+    (
+        ["observe", "rec.nc", "--model", "idealized-brake"],
+        "creepgroan.identify.observation:observe_record",
+        {"outputs": "outputs", "discretization": "discretization",
+         "stick_tolerance": "stick_tolerance"},
+    ),
+    (
+        ["map-experimental", "points.csv"],
+        "creepgroan.identify.experimental_map:map_from_measurements",
+        {"degree": "degree", "confidence": "confidence"},
+    ),
+    (
+        ["fit-frf", "frf.uff", "--out", "m.toml"],
+        "creepgroan.identify.frf_modes:identify_modes",
+        {"method": "method", "modes": "n_modes", "weighting": "weighting"},
+    ),
+    (
+        ["ramp", "idealized-brake", "--pressure", "1:8"],
+        "creepgroan.analysis.ramps:ramp_experiment",
+        {"ramp_time": "ramp_time", "hold": "hold", "disturbance": "disturbance",
+         "seed": "seed", "threshold": "threshold", "sample_rate": "sample_rate",
+         "rtol": "rtol"},
+    ),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("argv", "function", "keys"), DEFAULTS, ids=[d[0][0] for d in DEFAULTS])
+def test_a_command_and_its_library_function_have_the_same_defaults(argv, function, keys):
+    """A consistency guard (no physics): the shell and Python run the same experiment."""
+    import importlib
+    import inspect
+
+    from creepgroan.cli.main import build_parser
+
+    module, name = function.split(":")
+    signature = inspect.signature(getattr(importlib.import_module(module), name)).parameters
+    args = build_parser(argv).parse_args(argv)
+    for dest, keyword in keys.items():
+        default = signature[keyword].default
+        given = getattr(args, dest)
+        shown = type(default)(given) if not isinstance(default, str) else given
+        assert shown == default, f"{argv[0]} --{dest}: {given!r} vs {keyword}={default!r}"
