@@ -44,6 +44,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--exhaustive", action="store_true", help="full cycle search at every cell (the check)"
     )
     p.add_argument("--rtol", default="1e-6", help="integrator tolerance of the cycle search")
+    p.add_argument(
+        "--boundaries", choices=("grid", "continuation"), default="grid",
+        help="draw the I/II and II/III boundaries of the grid, or from continuation",
+    )  # fmt: skip
     p.set_defaults(run=run)
     return p
 
@@ -117,6 +121,10 @@ def run(args) -> int:
             return 143 if isinstance(exc, Terminated) else 130
         finally:
             bar.close()
+        if args.boundaries == "continuation":
+            from creepgroan.analysis.continuation import continuation_boundaries
+
+            ds = continuation_boundaries(model, ds)
         if out is not None:
             write_netcdf(ds, out)
         if plot is not None:

@@ -47,6 +47,8 @@ class ModeIdentification:
         The H2-norm threshold applied [s^0.5/kg] (None: no reduction).
     source : str
         What was fitted (file, index, subtracted suspension).
+    coherence : (numpy.ndarray, numpy.ndarray) or None
+        The measurement's frequencies [Hz] and ordinary coherence [-], where the file has it.
     """
 
     fit: ModalFit
@@ -54,6 +56,7 @@ class ModeIdentification:
     left_out: tuple[IdentifiedMode, ...]
     threshold: float | None
     source: str
+    coherence: tuple | None = None
 
     @property
     def error_all(self) -> float:
@@ -160,7 +163,8 @@ class ModeIdentification:
         """The measured and fitted FRF (thesis Fig. 5.5): a matplotlib Figure."""
         from creepgroan.plot.frf import plot_frf_fit
 
-        return plot_frf_fit(self.fit, self.kept if self.threshold is not None else None)
+        reduced = self.kept if self.threshold is not None else None
+        return plot_frf_fit(self.fit, reduced, coherence=self.coherence)
 
     def chart(self):
         """The stabilization chart: a matplotlib Figure."""
@@ -309,4 +313,8 @@ def identify_modes(
     kept = tuple(m for m in above if m.alpha > 0)
     if not kept:
         raise ParameterError(str(path), "no mode with alpha > 0 to write")
-    return ModeIdentification(fit, kept, tuple(m for m in above if not m.alpha > 0), eps, source)
+    coherence = None
+    if "coherence" in velocity:
+        coherence = (velocity.frequency.values, velocity.coherence.values)
+    left_out = tuple(m for m in above if not m.alpha > 0)
+    return ModeIdentification(fit, kept, left_out, eps, source, coherence)

@@ -59,9 +59,10 @@ class Observation:
         conv = np.asarray(obs["converged"].values, dtype=bool)
         settle_ms = 1e3 * obs.attrs["settling_time"]
         fraction = stick[conv].mean() if conv.any() else float("nan")
+        tol = float(obs.attrs["stick_tolerance"])
         lines = [
             f"observer poles [rad/s]: {poles}  settling: {settle_ms:.3g} ms"
-            f"  stick fraction: {fraction:.3f}",
+            f"  stick fraction: {fraction:.3f} (observed |v| < {100 * tol:g} % of r Omega0)",
             f"{'source':<24}{'slip mean [N]':>15}{'stick max [N]':>15}"
             f"{'RMS diff [N]':>14}{'[%]':>8}",
         ]

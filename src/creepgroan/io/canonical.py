@@ -139,7 +139,7 @@ def _time_axis(raw: RawFile, cmap: ChannelMap, selected: dict[str, RawChannel]):
         unit = spec.unit or channel.unit or "s"
         t = convert_values(channel.values, unit, "s", f"{where}: {channel.name}", "a time")
         return t, channel.name
-    if raw.format == "hdf5" and "sample_rate" in raw.attrs:
+    if raw.format in ("hdf5", "mat") and "sample_rate" in raw.attrs:
         fs = raw.attrs["sample_rate"]
         if not (math.isfinite(fs) and fs > 0):
             raise ParameterError(where, f"root attribute sample_rate must be > 0 Hz, got {fs!r}")
