@@ -14,6 +14,8 @@ import os
 import shlex
 import sys
 
+from creepgroan.progress import ProgressBar
+
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
@@ -39,7 +41,7 @@ def run(args) -> int:
     with Outputs() as outs:
         out = outs.file("--out", args.out, (".html", ".htm"))
         study = load_study(args.study)
-        bar = _Progress()
+        bar = ProgressBar("report", "it")
         try:
             report = build_report(
                 study,
@@ -54,29 +56,3 @@ def run(args) -> int:
     print(report.summary())
     print(f"wrote {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB)")
     return 0
-
-
-class _Progress:
-    """tqdm over the study's work units on stderr."""
-
-    def __init__(self) -> None:
-        self._bar = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self._bar is None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                total=total,
-                desc="report",
-                file=sys.stderr,
-                leave=False,
-                disable=None if os.environ.get("CI") is None else True,
-            )
-        self._bar.n = done
-        self._bar.refresh()
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-            self._bar = None

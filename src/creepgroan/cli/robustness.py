@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
 from creepgroan.cli import _args
 from creepgroan.errors import ParameterError, Terminated
 from creepgroan.io.scatter import parse_scatter
+from creepgroan.progress import ProgressBar
 
 
 def add_parser(sub):
@@ -69,7 +69,7 @@ def run(args) -> int:
         out = outs.file("--out", args.out, NETCDF)
         plot = outs.file("--plot", args.plot, PICTURES)
         model = resolve_model(args.model, args.set)
-        bar = _Bar()
+        bar = ProgressBar("sample maps", "map")
         try:
             result = groan_robustness(
                 model, scatter, MapGrid(speeds, loads, kind), samples, method=args.method,
@@ -108,24 +108,3 @@ def _kept(checkpoint: str | None) -> str:
     if not n:
         return "no sample map was finished"
     return f"{n} finished sample maps are kept in {checkpoint!r}; run again with --resume"
-
-
-class _Bar:
-    """A tqdm bar over the sample maps on stderr (on a terminal, outside CI)."""
-
-    def __init__(self) -> None:
-        self._bar = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self._bar is None:
-            from tqdm import tqdm
-
-            off = True if os.environ.get("CI") else None
-            self._bar = tqdm(total=total, desc="sample maps", file=sys.stderr, leave=False,
-                             disable=off)  # fmt: skip
-        self._bar.n = done
-        self._bar.refresh()
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
