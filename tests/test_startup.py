@@ -63,7 +63,8 @@ def test_light_commands_do_not_import_the_numerical_stack(argv):
 def test_simulate_path_builds_and_writes_a_dataset_without_probing_libraries(tmp_path):
     """What a warm `simulate --out` imports beyond its kernels: no scipy.signal (the summary's
     spectrum is numpy), no scipy.io (MATLAB files only), and xarray does not import dask,
-    distributed or pint to ask whether an array is theirs, nor to find a dask scheduler when writing (none of them is loaded)."""
+    distributed or pint to ask whether an array is theirs, nor to find a dask scheduler when
+    writing (none of them is loaded)."""
     out = tmp_path / "x.nc"
     code = (
         "import numpy as np\n"
