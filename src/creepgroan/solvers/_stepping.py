@@ -157,6 +157,48 @@ def sample_dense(kind, t, t_old, h, y_old, y_new, q, sample_t, k_sample, samples
 
 
 @njit(cache=True, error_model="numpy")
+def start_integration(
+    sf,
+    si,
+    t0,
+    t1,
+    y,
+    f,
+    breaks,
+    sample_t,
+    k_sample,
+    samples_out,
+    fixed_step,
+    first_step,
+    rtol,
+    atol,
+):
+    """What every kernel does before its first step.
+
+    Fills the output rows at or before ``t0``, finds the first knot a step must end on and
+    chooses the first step (the fixed step, the caller's, or :func:`initial_step`).
+
+    Returns
+    -------
+    tuple
+        ``(k_sample, ib, t_bound, h_abs, nfev)``: the next output row, the knot index and
+        the time the first step may not pass, the first step size and the right-hand-side
+        evaluations spent choosing it.
+    """
+    k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
+    ib, t_bound = first_knot(breaks, t0, t1)
+    nfev = 0
+    if fixed_step > 0.0:
+        h_abs = fixed_step
+    elif first_step > 0.0:
+        h_abs = first_step
+    else:
+        h_abs = initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
+        nfev = 1
+    return k_sample, ib, t_bound, h_abs, nfev
+
+
+@njit(cache=True, error_model="numpy")
 def first_knot(breaks, t0, t1):
     """``(index, t_bound)``: the first knot after ``t0`` a step must end on (or ``t1``)."""
     ib = 0

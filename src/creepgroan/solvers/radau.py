@@ -26,13 +26,11 @@ from creepgroan.solvers._stepping import (
     after_step,
     dense_eval,
     event_start,
-    first_knot,
-    initial_step,
     lu_factor,
     lu_solve,
     pack_stats,
     rms2,
-    sample_start,
+    start_integration,
 )
 from creepgroan.solvers._system import jacobian, rhs, rhs_inline
 
@@ -292,16 +290,11 @@ def integrate_kernel(
         newton_maxiter = FIXED_STEP_MAXITER
 
     t = t0
-    k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
-    ib, t_bound = first_knot(breaks, t0, t1)
-
-    if fixed_step > 0.0:
-        h_abs = fixed_step
-    elif first_step > 0.0:
-        h_abs = first_step
-    else:
-        h_abs = initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
-        nfev += 1
+    k_sample, ib, t_bound, h_abs, nfev_start = start_integration(
+        sf, si, t0, t1, y, f, breaks, sample_t, k_sample, samples_out, fixed_step, first_step,
+        rtol, atol,
+    )  # fmt: skip
+    nfev += nfev_start
     h_abs_old = -1.0
     err_old = -1.0
     lu_valid = False

@@ -94,12 +94,10 @@ from creepgroan.solvers._stepping import (
     DENSE_ROSENBROCK,
     after_step,
     event_start,
-    first_knot,
-    initial_step,
     lu_factor,
     lu_solve,
     pack_stats,
-    sample_start,
+    start_integration,
 )
 from creepgroan.solvers._system import (
     LAW,
@@ -383,16 +381,11 @@ def _integrate(
     t_old = t0
 
     t = t0
-    k_sample = sample_start(t0, y, sample_t, k_sample, samples_out)
-    ib, t_bound = first_knot(breaks, t0, t1)
-
-    if fixed_step > 0.0:
-        h_abs = fixed_step
-    elif first_step > 0.0:
-        h_abs = first_step
-    else:
-        h_abs = initial_step(sf, si, t0, y, f, t_bound, rtol, atol)
-        nfev += 1
+    k_sample, ib, t_bound, h_abs, nfev_start = start_integration(
+        sf, si, t0, t1, y, f, breaks, sample_t, k_sample, samples_out, fixed_step, first_step,
+        rtol, atol,
+    )  # fmt: skip
+    nfev += nfev_start
     h_acc = -1.0
     err_acc = 1.0
     status = 0
