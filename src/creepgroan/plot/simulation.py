@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from creepgroan.errors import ParameterError
+from creepgroan.plot.units import show_in_units
 from creepgroan.signals.spectrum import amplitude_spectrum, find_peaks
 from creepgroan.signals.stft import spectrogram
 from creepgroan.signals.stickslip import analysis_window
@@ -55,6 +56,21 @@ _SYMBOLS = {
     "pressure": r"$p$",
 }
 
+#: Short axis words of the variables that have a symbol (the Datasets' long names may
+#: carry the symbol and formula again, which would repeat in a label and clip).
+_WORDS = {
+    "torsion_angle": "torsion angle",
+    "torsion_rate": "torsion rate",
+    "pad_displacement": "pad displacement",
+    "pad_velocity": "pad velocity",
+    "pad_acceleration": "pad acceleration",
+    "friction_force": "friction force",
+    "relative_velocity": "sliding velocity",
+    "speed": "motor speed",
+    "normal_force": "normal force",
+    "pressure": "brake pressure",
+}
+
 _DPI = 150
 
 
@@ -82,7 +98,7 @@ def _units(da) -> str:
 def _label(ds, name: str) -> str:
     """Axis label 'long name  symbol [units]' of a variable."""
     da = ds[name]
-    long_name = str(da.attrs.get("long_name", name.replace("_", " ")))
+    long_name = _WORDS.get(name) or str(da.attrs.get("long_name", name.replace("_", " ")))
     symbol = _SYMBOLS.get(name)
     units = _units(da)
     text = f"{long_name} {symbol}" if symbol else long_name
@@ -226,7 +242,8 @@ def plot_time_histories(ds, *, time_range: tuple[float, float] | None = None) ->
     if t.size:
         axes[-1].set_xlim(t[0], t[-1])
     axes[-1].set_xlabel("time $t$ [s]")
-    _stick_legend(axes[0], stick, loc="upper right", fontsize="small")
+    fig.align_ylabels(axes)
+    _stick_legend(axes[0], stick, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     fig.suptitle(_title(ds, "time histories"))
     return fig
 
@@ -321,7 +338,7 @@ def plot_spectrum(
     for ax, name in zip(axes, names, strict=True):
         x = np.asarray(steady[name].values, dtype=float)
         ax.grid(True, alpha=0.3)
-        ax.set_ylabel(f"amplitude of {_label(ds, name)}", fontsize="small")
+        ax.set_ylabel(f"spectrum of {_label(ds, name)}", fontsize="small")
         if x.size < 2 or not np.all(np.isfinite(x)):
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
             continue
@@ -345,7 +362,9 @@ def plot_spectrum(
     axes[-1].set_xlabel("frequency $f$ [Hz]")
     t = np.asarray(steady["time"].values, dtype=float)
     span = f" ({t[0]:.3g} s to {t[-1]:.3g} s)" if t.size else ""
-    fig.suptitle(_title(ds, f"amplitude spectra{span}"))
+    # "amplitude" here is a sine's amplitude, half its peak-to-peak (the summaries give the
+    # peak-to-peak of the record)
+    fig.suptitle(_title(ds, f"amplitude spectra{span}: sine amplitudes, half peak-to-peak"))
     return fig
 
 
@@ -469,7 +488,12 @@ def plot_spectrogram(
 
 
 def save_simulation_plots(
-    ds, directory: str | Path, *, dpi: int = _DPI, formats: Sequence[str] = ("png",)
+    ds,
+    directory: str | Path,
+    *,
+    dpi: int = _DPI,
+    formats: Sequence[str] = ("png",),
+    time_range: tuple[float, float] | None = None,
 ) -> list[Path]:
     """Write the standard pictures of a simulation into a directory.
 
@@ -486,6 +510,8 @@ def save_simulation_plots(
         Resolution of raster formats [dots per inch].
     formats : sequence of str, default ``("png",)``
         File formats (extensions) to write each picture in.
+    time_range : (float, float), optional
+        Draw every picture of this interval [s] only; default the whole record.
 
     Returns
     -------
@@ -494,6 +520,12 @@ def save_simulation_plots(
     """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
+    if time_range is not None:
+        ds = ds.sel(time=slice(*time_range))
+        if ds.sizes["time"] < 16:
+            raise ParameterError(
+                "--time-range", f"{time_range[0]:g}:{time_range[1]:g} s holds too few samples"
+            )
     makers = [
         ("time_histories", plot_time_histories),
         ("phase_portrait", plot_phase_portrait),
@@ -503,7 +535,7 @@ def save_simulation_plots(
         makers.append(("spectrogram", plot_spectrogram))
     written: list[Path] = []
     for stem, make in makers:
-        fig = make(ds)
+        fig = show_in_units(make(ds))
         for fmt in formats:
             path = out / f"{stem}.{fmt.lstrip('.')}"
             fig.savefig(path, dpi=dpi)
