@@ -51,9 +51,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "cycles": ("creepgroan.solvers.cycles:stick_slip_cycle_kernel",),
     "orbits": ("creepgroan.solvers.orbits:flow_kernel",),
     "switch": (
-        "creepgroan.solvers.switch:_scan",
-        "creepgroan.solvers.switch:_sample_chain",
-        "creepgroan.solvers.switch:_expm_table",
+        "creepgroan.solvers._switch_kernels:_scan",
+        "creepgroan.solvers._switch_kernels:_sample_chain",
+        "creepgroan.solvers._switch_kernels:_expm_table",
     ),
 }
 #: Groups another one builds on (compiled first, in the same process).
@@ -61,7 +61,7 @@ NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau",)}
 #: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
 #: the estimate until this machine has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 65.0, "rodas": 40.0, "cycles": 20.0, "switch": 25.0, "orbits": 15.0,
+    "radau": 45.0, "rodas": 27.0, "cycles": 15.0, "switch": 15.0, "orbits": 15.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
