@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from creepgroan.solvers._stepping import lu_factor
 from creepgroan.solvers._system import jacobian, rhs
 
 S6 = 6.0**0.5
@@ -48,35 +49,6 @@ RADAU_A = np.array(
 ERR_E = np.array([-13.0 - 7.0 * S6, -13.0 + 7.0 * S6, -1.0]) / 3.0
 ERR_MU = 3.0 + 3.0 ** (2.0 / 3.0) - 3.0 ** (1.0 / 3.0)
 NEWTON_MAXITER = 16
-
-
-@njit(cache=True, error_model="numpy")
-def _lu(a, piv):
-    """In-place LU with partial pivoting; False if singular."""
-    n = a.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > big:
-                big = abs(a[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0:
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
-        inv = 1.0 / a[k, k]
-        for i in range(k + 1, n):
-            a[i, k] *= inv
-            f = a[i, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= f * a[k, j]
-    return True
 
 
 @njit(cache=True, error_model="numpy")
@@ -226,7 +198,7 @@ def flow_kernel(
                         for b in range(n):
                             mat[i * n + a, q * n + b] = -coef * jz[q, a, b]
                     mat[i * n + a, i * n + a] += 1.0
-            if not _lu(mat, piv):
+            if not lu_factor(mat, piv):
                 return k + 1
             d_old = np.inf
             for _ in range(NEWTON_MAXITER if attempt == 0 else 5):
@@ -294,7 +266,7 @@ def flow_kernel(
                         pcol += h * RADAU_A[i, q] * fp[q, a]
                     rhs_s[i * n + a, n] += tcol
                     rhs_s[i * n + a, n + 1] += pcol
-            if not _lu(mat, piv):
+            if not lu_factor(mat, piv):
                 return k + 1
             _lu_solve(mat, piv, rhs_s)
             for a in range(n):
@@ -308,7 +280,7 @@ def flow_kernel(
             emat[a, a] += ERR_MU / h
             evec[a, 0] = f0[a] + (z[0, a] * ERR_E[0] + z[1, a] * ERR_E[1] + z[2, a] * ERR_E[2]) / h
         enorm = 0.0
-        if _lu(emat, epiv):
+        if lu_factor(emat, epiv):
             _lu_solve(emat, epiv, evec)
             for a in range(n):
                 q2 = evec[a, 0] / scale[a]
