@@ -65,8 +65,9 @@ CALL_TIME_MODULES = {
     "creepgroan/solvers/switch.py",
     # scipy.integrate only for the Prandtl-Tomlinson friction curve (every command loads friction)
     "creepgroan/friction/tomlinson.py",
-    # the process pool and the dask cluster of the maps, loaded when a map runs in parallel
-    "creepgroan/analysis/maps.py",
+    # the process pool and the dask cluster of maps and studies, loaded when work runs in
+    # parallel (the module moved out of analysis/maps.py)
+    "creepgroan/analysis/tasks.py",
 }
 
 HEAVY = ("matplotlib", "dask", "distributed", "pyuff", "nptdms", "h5py")

@@ -24,11 +24,7 @@ import dataclasses
 import hashlib
 import json
 import os
-import shutil
-import signal
-import warnings
-import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,12 +42,20 @@ from creepgroan.analysis.limit_cycle import (
     cycle_on_system,
     region_of,
 )
+from creepgroan.analysis.map_size import (  # noqa: F401 - part of this module's API
+    BYTES_PER_CELL,
+    MAX_CELLS,
+    MAX_CELLS_EXHAUSTIVE,
+    check_map_size,
+    map_size,
+)
 from creepgroan.analysis.stability import max_real_eigenvalues
-from creepgroan.errors import CreepgroanError, DataWarning, ParameterError, WorkLost
+from creepgroan.analysis.tasks import Checkpoints, run_tasks
+from creepgroan.errors import CreepgroanError, ParameterError, WorkLost
 from creepgroan.models import BAR, BrakeModel, Schedule
 from creepgroan.models.serialize import dump_model
 from creepgroan.simulation import model_attributes
-from creepgroan.solvers.kernels import ensure_compiled
+from creepgroan.solvers.radau import STATUS_MESSAGES
 from creepgroan.solvers.smooth import CompiledSystem
 
 LOAD_KINDS = ("pressure", "normal_force")
@@ -235,8 +239,6 @@ _STATUS_HINTS = {
 
 
 def _failure_reason(status: int, load: float, kind: str) -> str:
-    from creepgroan.solvers.radau import STATUS_MESSAGES
-
     what = STATUS_MESSAGES.get(int(status), f"integrator status {status}")
     hint = _STATUS_HINTS.get(int(status), "")
     return f"cycle search at {load:g} {LOAD_UNITS[kind]} failed: {what}" + (
@@ -399,62 +401,6 @@ def _failed_line(n: int, why: str) -> dict:
 # Size guard
 # ----------------------------------------------------------------------------------------
 
-#: Largest map computed without ``force=True`` (``--force``), in cells: fast mode ...
-MAX_CELLS = 250_000
-#: ... and exhaustive mode (a cycle search at every cell).
-MAX_CELLS_EXHAUSTIVE = 20_000
-#: Bytes of results per cell (eight numbers and a short failure text).
-BYTES_PER_CELL = 200
-
-
-def map_size(n_speeds: int, n_loads: int) -> tuple[int, int]:
-    """Cells and an estimate of the result's memory [bytes] of an ``n_speeds x n_loads`` map."""
-    cells = int(n_speeds) * int(n_loads)
-    return cells, cells * BYTES_PER_CELL
-
-
-def check_map_size(
-    n_speeds: int, n_loads: int, *, exhaustive: bool = False, force: bool = False
-) -> int:
-    """Refuse a map beyond :data:`MAX_CELLS` (:data:`MAX_CELLS_EXHAUSTIVE`) unless ``force``.
-
-    Also refused with ``force``: results that would not fit into the machine's memory.
-    Returns the number of cells.
-    """
-    cells, nbytes = map_size(n_speeds, n_loads)
-    limit = MAX_CELLS_EXHAUSTIVE if exhaustive else MAX_CELLS
-    mode = "an exhaustive" if exhaustive else "a fast"
-    estimate = f"{n_speeds} x {n_loads} = {cells:.4g} cells, about {_bytes_text(nbytes)} of results"
-    total = _physical_memory()
-    if total and nbytes > 0.5 * total:
-        raise ParameterError(
-            "grid",
-            f"{estimate}: more than half of this machine's memory ({_bytes_text(total)}); "
-            "use a coarser grid",
-        )
-    if cells > limit and not force:
-        raise ParameterError(
-            "grid",
-            f"{estimate}: more than the {limit:,} cells of {mode} map computed without "
-            "--force (force=True); use a coarser grid or add --force",
-        )
-    return cells
-
-
-def _bytes_text(n: float) -> str:
-    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
-        if n >= size:
-            return f"{n / size:.3g} {unit}"
-    return f"{n:.0f} B"
-
-
-def _physical_memory() -> int:
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        return 0
-
-
 # ----------------------------------------------------------------------------------------
 # Checkpoints
 # ----------------------------------------------------------------------------------------
@@ -471,221 +417,9 @@ def fingerprint(model: BrakeModel, grid: MapGrid, options: MapOptions) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
-def _checksum(arrays: dict) -> str:
-    h = hashlib.sha256()
-    for key in sorted(arrays):
-        if key == "checksum":
-            continue
-        a = np.ascontiguousarray(arrays[key])
-        h.update(f"{key}:{a.dtype.str}:{a.shape}".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-class Checkpoints:
-    """Finished tiles saved beside the output (``<out>.tiles/``), for ``--resume``.
-
-    Each tile file carries the SHA-256 of its arrays; a tile that is truncated,
-    unreadable or does not match its checksum is recomputed (with a
-    :class:`~creepgroan.errors.DataWarning`). Temporary files of an interrupted save
-    are removed when the checkpoints are opened.
-    """
-
-    def __init__(self, directory: str | Path, digest: str, resume: bool) -> None:
-        self.dir = Path(directory)
-        self.created = False
-        stamp = self.dir / "fingerprint"
-        if self.dir.exists() and not self.dir.is_dir():
-            raise ParameterError(
-                "checkpoints", f"{str(self.dir)!r} exists and is not a directory; remove it"
-            )
-        if self.dir.exists() and not resume:
-            shutil.rmtree(self.dir)
-        if self.dir.exists():
-            if not stamp.is_file() or stamp.read_text().strip() != digest:
-                raise ParameterError(
-                    "--resume",
-                    f"the checkpoints in {str(self.dir)!r} belong to another map "
-                    "(model, grid or options differ); run without --resume to start over",
-                )
-            for leftover in self.dir.glob("*.tmp.npz"):
-                leftover.unlink(missing_ok=True)
-        else:
-            try:
-                self.dir.mkdir(parents=True)
-                self.created = True
-                tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
-                tmp.write_text(digest)
-                os.replace(tmp, stamp)
-            except OSError as exc:
-                self.drop_if_empty()
-                raise ParameterError(
-                    "checkpoints",
-                    f"cannot write {str(self.dir)!r}: {exc.strerror or type(exc).__name__}",
-                ) from None
-
-    def path(self, index: int) -> Path:
-        return self.dir / f"tile-{index:05d}.npz"
-
-    def count(self) -> int:
-        """Finished tiles on disk."""
-        return sum(1 for _ in self.dir.glob("tile-?????.npz")) if self.dir.is_dir() else 0
-
-    def load(self, index: int) -> dict | None:
-        p = self.path(index)
-        if not p.is_file():
-            return None
-        try:
-            with open(p, "rb") as fh, np.load(fh, allow_pickle=False) as z:
-                out = {k: z[k] for k in z.files}
-            good = "checksum" in out and str(out.pop("checksum")) == _checksum(out)
-            if good:
-                out["failure"] = out["failure"].astype(object)
-                out["tile"] = int(out["tile"])
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
-            good = False
-        if not good:
-            warnings.warn(
-                f"checkpoint {str(p)!r} is damaged (truncated or not matching its checksum); "
-                "computing that tile again",
-                DataWarning,
-                stacklevel=2,
-            )
-            p.unlink(missing_ok=True)
-            return None
-        return out
-
-    def save(self, result: dict) -> None:
-        p = self.path(int(result["tile"]))
-        tmp = p.with_suffix(f".{os.getpid()}.tmp.npz")
-        arrays = dict(result)
-        arrays["failure"] = np.asarray(result["failure"], dtype=str)
-        arrays["tile"] = np.asarray(arrays["tile"])
-        arrays["checksum"] = np.asarray(_checksum(arrays))
-        try:
-            np.savez(tmp, **arrays)
-            os.replace(tmp, p)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-
-    def drop_if_empty(self) -> None:
-        """Remove a directory this run created if no tile was finished (a failed start)."""
-        if self.created and self.count() == 0:
-            shutil.rmtree(self.dir, ignore_errors=True)
-
-    @staticmethod
-    def discard(directory: str | Path | None) -> None:
-        """Remove the checkpoints once the map is written."""
-        if directory is not None:
-            shutil.rmtree(directory, ignore_errors=True)
-
-
 # ----------------------------------------------------------------------------------------
 # Running a map
 # ----------------------------------------------------------------------------------------
-
-
-def _worker_init() -> None:
-    # The parent decides about Ctrl-C (it ends the workers); a worker that is told to
-    # stop (SIGTERM) ends at once, without a traceback.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _stop_pool(pool) -> None:
-    """End a process pool now: cancel what is queued, terminate and reap the workers."""
-    # Before Python 3.14 (terminate_workers) the executor has no public way to end
-    # running workers; its process table is the only handle on them.
-    table = getattr(pool, "_processes", None) or {}
-    procs = list(table.values())
-    # shutdown(wait=False) forgets the manager thread; joined below, it cannot race the
-    # interpreter's exit handler (which would wake it through a pipe it is closing).
-    manager = getattr(pool, "_executor_manager_thread", None)
-    for proc in procs:
-        if proc.is_alive():
-            proc.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        proc.join(timeout=5)
-        if proc.is_alive():  # pragma: no cover - ignored SIGTERM
-            proc.kill()
-            proc.join(timeout=5)
-    pool.shutdown(wait=True)
-    if manager is not None:
-        manager.join(timeout=10)
-
-
-def _run_pool(func, args, todo, workers, on_result) -> None:
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init
-    )
-    finished = False
-    try:
-        futures = [pool.submit(func, *args, t) for t in todo]
-        for fut in as_completed(futures):
-            on_result(fut.result())
-        finished = True
-    except BrokenProcessPool:
-        raise WorkLost("workers", "a worker process was lost (killed, or out of memory)") from None
-    finally:
-        if finished:
-            pool.shutdown(wait=True)
-        else:
-            _stop_pool(pool)
-
-
-def run_tasks(
-    func: Callable,
-    args: tuple,
-    todo: Sequence,
-    on_result: Callable[[dict], None],
-    *,
-    workers: int = 1,
-    scheduler: str | None = None,
-    cluster_timeout: float = 60.0,
-    notify: Callable[[str], None] | None = None,
-    kernels: tuple[str, ...] = ("cycles",),
-    key: str = "creepgroan-tile",
-) -> None:
-    """Run ``func(*args, task)`` for every task of ``todo`` as the map runs its tiles.
-
-    ``todo`` holds picklable tasks with an ``index``; ``on_result`` gets each result as it
-    finishes (in any order). One process (``workers <= 1``), a pool of ``workers`` local
-    processes, or the Dask scheduler at ``scheduler`` (``"local"``: a local cluster of
-    ``workers`` processes; task keys ``f"{key}-{index}"``). The ``kernels`` are compiled
-    once before local workers start. A lost worker or scheduler raises
-    :class:`~creepgroan.errors.WorkLost`; Ctrl-C and SIGTERM end the workers first.
-    """
-    if not todo:
-        return
-    if scheduler is not None:
-        from creepgroan.analysis._dask import run_on_cluster
-
-        run_on_cluster(
-            scheduler,
-            func,
-            args,
-            todo,
-            on_result,
-            workers=workers,
-            timeout=cluster_timeout,
-            notify=notify,
-            key=key,
-        )
-        return
-    # Compile (visibly, once) before the workers start, rather than in each of them.
-    ensure_compiled(kernels)
-    if workers <= 1 or len(todo) == 1:
-        for t in todo:
-            on_result(func(*args, t))
-        return
-    _run_pool(func, args, todo, workers, on_result)
 
 
 def _run_tiles(
