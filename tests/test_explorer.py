@@ -24,12 +24,13 @@ ARGS = ["idealized-brake", "--speed", "0.05:1.0", "--pressure", "0.5:12", "--coa
         "--fine", "14", "--duration", "0.4"]  # fmt: skip
 
 
-def _start(*extra: str) -> tuple[subprocess.Popen, str]:
+def _start(*extra: str, preexec_fn=None) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "creepgroan.cli.main", "explore", *ARGS, *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=preexec_fn,
     )
     line = proc.stdout.readline()  # "explore: NAME at URL (Ctrl-C to stop)"
     if " at http" not in line:
@@ -199,6 +200,19 @@ def test_sigterm_ends_the_server_cleanly(server):
 
 def test_sigint_ends_the_server_cleanly():
     proc, _ = _start("--coarse", "3", "--fine", "3")
+    time.sleep(0.5)
+    code, err, left = _stop(proc, signal.SIGINT)
+    assert code == 0 and "explore: stopped" in err and "Traceback" not in err
+    assert left == []
+
+
+def test_sigint_ends_the_server_even_when_started_with_sigint_ignored():
+    """A parent that ignores SIGINT (a shell's background job, some test runners) passes
+    that on through exec; the explorer still stops on Ctrl-C as it says it does."""
+    proc, _ = _start(
+        "--coarse", "3", "--fine", "3",
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )  # fmt: skip
     time.sleep(0.5)
     code, err, left = _stop(proc, signal.SIGINT)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err

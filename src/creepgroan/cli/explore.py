@@ -9,6 +9,7 @@ SIGTERM ends it.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 
@@ -57,6 +58,9 @@ def run(args) -> int:
     def ready(url: str) -> None:
         print(f"explore: {explorer.base.name} at {url} (Ctrl-C to stop)", flush=True)
 
+    # "Ctrl-C to stop" holds even when started with SIGINT ignored (a parent that ignores
+    # it, such as a shell's background job, passes that on through exec).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with sigterm_as_interrupt():
             serve(explorer, args.host, port, ready=ready)
@@ -66,5 +70,7 @@ def run(args) -> int:
         ) from None
     except KeyboardInterrupt:
         pass  # the server's own loop usually takes it; either way a clean stop
+    finally:
+        signal.signal(signal.SIGINT, previous)
     print("explore: stopped", file=sys.stderr, flush=True)
     return 0
