@@ -25,7 +25,8 @@ def test_branch_written_printed_and_drawn(tmp_path, capsys):
             assert math.isfinite(ds.attrs[key])
         assert f"{ds.attrs['fold']:.6g}" in lines["fold"]
         assert 2.4 < ds.attrs["fold"] < ds.attrs["hopf"] < 3.0
-        assert {"pressure", "period", "amplitude", "min_relative_speed", "stable"} <= set(ds)
+        names = {"pressure", "period", "amplitude", "min_relative_speed", "stable"}
+        assert names <= set(ds.variables)
         assert ds["pressure"].attrs["units"] == "bar"
     assert png.stat().st_size > 10_000
 

@@ -250,6 +250,11 @@ COMMAND_OUTPUTS = [
         f"{DATA}/ramp-channels.toml --model idealized-brake --degree 1 --out {{out}}",
         False,
     ),
+    (
+        "continuation idealized-brake --set model.type=one-dof --pressure 2.4:3.0 "
+        "--at speed=0.2 --out {out}",
+        True,
+    ),
 ]
 
 

@@ -122,7 +122,6 @@ class Branch:
         unit = self.unit
         ds = xr.Dataset(
             {
-                self.parameter_name: ("point", self.parameter, {"units": unit}),
                 "period": ("point", self.period, {"units": "s"}),
                 "amplitude": (
                     "point", self.amplitude,
@@ -138,7 +137,11 @@ class Branch:
                 "multiplier_imag": (("point", "multiplier"), self.multipliers.imag, {"units": "1"}),
                 "trivial_multiplier_error": ("point", self.trivial_error, {"units": "1"}),
             },
-            coords={"point": ("point", np.arange(self.parameter.size))},
+            coords={
+                "point": ("point", np.arange(self.parameter.size)),
+                # the continued parameter labels the orbits (a map load is a coordinate too)
+                self.parameter_name: ("point", self.parameter, {"units": unit}),
+            },
         )  # fmt: skip
         ds.attrs.update(
             {
