@@ -277,7 +277,8 @@ def _read_hdf5(path: str) -> RawFile:
                 raw.channels[name] = RawChannel(name, np.asarray(obj[()], dtype=float), unit)
 
             fh.visititems(visit)
-    except OSError as exc:
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError) as exc:
+        # a damaged file: h5py raises KeyError/RuntimeError for broken objects inside it
         raise ParameterError(path, f"not a readable HDF5 file ({exc})") from None
     if not raw.channels:
         raise ParameterError(path, "no 1-d numeric datasets (channels) in the HDF5 file")
