@@ -6,7 +6,8 @@ Prints, from one run:
 
 1. **cold** (first run on a machine, wall clock, each in fresh processes with a
    new, empty ``NUMBA_CACHE_DIR``): ``creepgroan warmup`` (every kernel group,
-   one process each, all cores) and the compile seconds of each group; then,
+   one process each, all cores) and the compile seconds of each group (wall, and
+   the CPU seconds of the process that compiled it); then,
    with another empty cache and no warm-up, the first ``creepgroan simulate
    idealized-brake --duration 2``, the first 60 x 60 ``creepgroan map`` after
    it, and the same simulation again (now warm). ``--no-cold`` skips this part;
@@ -181,7 +182,9 @@ def main() -> None:
     # (1) first run on a machine
     if not args.no_cold:
         cold = cold_times()
+        cpu = cold["groups"].pop("cpu", {})
         groups = ", ".join(f"{g} {t:.0f} s" for g, t in cold["groups"].items())
+        groups_cpu = ", ".join(f"{g} {t:.1f} s" for g, t in sorted(cpu.items()))
         print("(1) cold: fresh processes, empty NUMBA_CACHE_DIR, wall clock")
         print(
             f"    creepgroan warmup (every kernel, {os.cpu_count()} processes): "
@@ -203,8 +206,8 @@ def main() -> None:
         print(
             "    CPU seconds (user + system, all processes): "
             + ", ".join(f"{k} {v:.1f} s" for k, v in _CPU.items())
-            + "\n"
         )
+        print(f"    warmup CPU seconds per group (its process's own): {groups_cpu}\n")
 
     # (2) the 2 s simulation
     model = BrakeModel(

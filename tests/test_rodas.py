@@ -277,7 +277,11 @@ def test_rodas5p_is_order_six_on_linear_problems():
 def test_kernels_share_radau_signature():
     expected = inspect.signature(radau.integrate_kernel.py_func)
     for kernel in (rodas.rodas4_kernel, rodas.rodas5p_kernel):
-        assert inspect.signature(kernel.py_func) == expected
+        assert inspect.signature(kernel) == expected
+    # One compiled kernel for every tableau: its leading arguments are the method.
+    params = list(inspect.signature(rodas.rodas_kernel.py_func).parameters)
+    assert params[7:] == list(expected.parameters)
+    assert params[:7] == ["gamma", "a", "cc", "c", "d", "hd", "err_exp"]
 
 
 # ----------------------------------------------------------------------------

@@ -6,6 +6,9 @@ step must end on, the dense output and what is done with it (sampling on the
 output grid, locating the zero of the sliding velocity), and the statistics.
 These functions are compiled once (cached) and called by every kernel, rather
 than compiled into each: that is most of the compile time a second kernel saves.
+Inlining the ones called from one place only (``inline="always"``) saved no compile
+time (measured): Numba post-processes the whole caller again after every inlined
+call, which costs what the callee's own compilation would.
 
 The dense outputs differ; ``kind`` says whose the polynomial is, both stored as
 three vectors ``q`` (3, n) beside the step's start ``y_old`` and end ``y_new``:
@@ -277,7 +280,9 @@ def locate_event(
             break
         if tb - ta <= 4.0 * EPS * max(abs(tb), 1.0):
             break
-    dense_eval(kind, tc, t_old, h, y_old, y_new, q, y_out)
+    # ``ytmp`` holds the dense output at the last ``tc`` (one inlined copy of it fewer).
+    for i in range(ytmp.shape[0]):
+        y_out[i] = ytmp[i]
     return tc
 
 

@@ -149,12 +149,19 @@ def _step_flags(e_a, d_a, e_b, d_b, width, stick, first, flags) -> bool:
 
 
 @njit(cache=True)
-def _rows(g: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
-    for r in range(g.shape[0]):
+def _matvec(a: np.ndarray, x: np.ndarray, out: np.ndarray, rows: int) -> None:
+    """``out[:rows] = a[:rows] @ x`` as a plain loop (small matrices; no BLAS)."""
+    for i in range(rows):
         acc = 0.0
-        for i in range(z.shape[0]):
-            acc += g[r, i] * z[i]
-        out[r] = acc
+        for m in range(x.shape[0]):
+            acc += a[i, m] * x[m]
+        out[i] = acc
+
+
+@njit(cache=True)
+def _rows(g: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
+    """``out = g @ z``: every row of ``g`` (switching functions, force rows) at ``z``."""
+    _matvec(g, z, out, g.shape[0])
 
 
 @njit(cache=True)
@@ -182,12 +189,7 @@ def _scan(powers, z0, g, dg, a0, h, n_max, anchor, stick, first):
     j = 0
     steps = 0
     while steps < n_max:
-        pw = powers[j]
-        for i in range(na):
-            acc = 0.0
-            for m in range(na):
-                acc += pw[i, m] * zc[m]
-            zb[i] = acc
+        _matvec(powers[j], zc, zb, na)
         zb[n] = 1.0
         zb[n + 1] = a0 + h * (steps + 1) - anchor
         _rows(g, zb, e_b)
@@ -223,22 +225,13 @@ def _sample_chain(powers, jump, z_first, s_rel, force_row, states, force):
     j = 0
     for k in range(s_rel.shape[0]):
         if j == blk:
-            for i in range(na):
-                acc = 0.0
-                for m in range(na):
-                    acc += jump[i, m] * zc[m]
-                z[i] = acc
+            _matvec(jump, zc, z, na)
             for i in range(na):
                 zc[i] = z[i]
             zc[n] = 1.0
             zc[n + 1] = s_rel[k]
             j = 0
-        pw = powers[j]
-        for i in range(n):
-            acc = 0.0
-            for m in range(na):
-                acc += pw[i, m] * zc[m]
-            z[i] = acc
+        _matvec(powers[j], zc, z, n)
         z[n] = 1.0
         z[n + 1] = s_rel[k]
         acc = 0.0

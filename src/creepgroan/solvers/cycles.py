@@ -94,12 +94,18 @@ def stick_slip_cycle_kernel(
     first_step = 0.0
     stick_cycles = 0
     dt = max_cycle_time / ns
+    # The integer arguments as int64, not literals: a literal (``0``, ``-1``) would be part
+    # of the callee's signature and compile a second Radau kernel instead of linking the one
+    # the simulations use (of the ``radau`` group, already cached).
+    no_rows = np.int64(0)
+    max_steps = np.int64(1_000_000)
+    downwards = np.int64(-1)
     for _ in range(max_cycles + 1):
         for k in range(ns):
             sample_t[k] = t + (k + 1) * dt
         status, k_filled = integrate_kernel(
-            sf, si, y, t, t + max_cycle_time, breaks, sample_t, 0, rtol, atol, first_step,
-            1_000_000, 0.0, -1, section_level, samples, y_end, err, stats,
+            sf, si, y, t, t + max_cycle_time, breaks, sample_t, no_rows, rtol, atol, first_step,
+            max_steps, 0.0, downwards, section_level, samples, y_end, err, stats,
         )  # fmt: skip
         if status != 0:
             break

@@ -17,10 +17,13 @@ that the next estimate is this machine's. ``creepgroan warmup``
 
 Groups:
 
-* ``radau``: the Radau IIA kernel, simulation outputs, Jacobians (stability);
-* ``rodas``: the Rodas4 and Rodas5P kernels;
-* ``cycles``: the stick-slip cycle search of the maps (on top of ``radau``);
-* ``switch``: the switch method of the set-valued laws (Coulomb, Stribeck);
+* ``radau``: the Radau IIA kernel and the simulation outputs (what ``simulate`` needs);
+* ``stability``: the batch of Jacobians of the linear stability analysis;
+* ``rodas``: the Rosenbrock kernel (Rodas4 and Rodas5P: one kernel, the tableau is data);
+* ``cycles``: the stick-slip cycle search of the maps (on top of ``radau`` and
+  ``stability``, which the maps use too);
+* ``switch``: the switch method of the set-valued laws (Coulomb, Stribeck; on top of
+  ``stability``, for their maps);
 * ``orbits``: the flow over one period with its sensitivities (continuation).
 """
 
@@ -42,12 +45,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "radau": (
         "creepgroan.solvers.radau:integrate_kernel",
         "creepgroan.solvers._system:outputs",
-        "creepgroan.solvers._system:jacobians_at",
     ),
-    "rodas": (
-        "creepgroan.solvers.rodas:rodas4_kernel",
-        "creepgroan.solvers.rodas:rodas5p_kernel",
-    ),
+    "stability": ("creepgroan.solvers._system:jacobians_at",),
+    "rodas": ("creepgroan.solvers.rodas:rodas_kernel",),
     "cycles": ("creepgroan.solvers.cycles:stick_slip_cycle_kernel",),
     "orbits": ("creepgroan.solvers.orbits:flow_kernel",),
     "switch": (
@@ -57,11 +57,12 @@ GROUPS: dict[str, tuple[str, ...]] = {
     ),
 }
 #: Groups another one builds on (compiled first, in the same process).
-NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau",)}
+NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch": ("stability",)}
 #: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
 #: the estimate until this machine has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 45.0, "rodas": 27.0, "cycles": 15.0, "switch": 15.0, "orbits": 15.0,
+    "radau": 45.0, "stability": 2.0, "rodas": 27.0, "cycles": 15.0, "switch": 15.0,
+    "orbits": 15.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
@@ -105,8 +106,19 @@ def _recorded_seconds() -> dict[str, float]:
         return {}
 
 
-def _record_seconds(measured: dict[str, float]) -> None:
-    data = {**_recorded_seconds(), **{k: round(v, 1) for k, v in measured.items()}}
+def _recorded_cpu_seconds() -> dict[str, float]:
+    """CPU seconds of the last compile of each group (the compiling process's own)."""
+    try:
+        data = json.loads((cache_dir() / _TIMES_FILE).read_text()).get("cpu", {})
+        return {k: float(v) for k, v in data.items() if k in GROUPS}
+    except (OSError, ValueError, AttributeError):
+        return {}
+
+
+def _record_seconds(measured: dict[str, float], cpu: dict[str, float] | None = None) -> None:
+    """Record wall seconds (the estimates) and CPU seconds of the groups compiled."""
+    data: dict = {**_recorded_seconds(), **{k: round(v, 1) for k, v in measured.items()}}
+    data["cpu"] = {**_recorded_cpu_seconds(), **{k: round(v, 1) for k, v in (cpu or {}).items()}}
     path = cache_dir() / _TIMES_FILE
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -139,13 +151,18 @@ def ensure_compiled(groups: Iterable[str], stream=None) -> dict[str, float]:
 
     Returns the compile seconds of each group compiled here (empty when all were warm).
     """
+    return _compile(groups, stream)[0]
+
+
+def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict[str, float]]:
+    """:func:`ensure_compiled`, returning the wall and the CPU seconds of each group."""
     todo = [g for g in _closure(groups) if g not in _checked]
     if not todo:
-        return {}
+        return {}, {}
     _checked.update(todo)
     cold = [g for g in todo if not is_cached(g)]
     if not cold:
-        return {}
+        return {}, {}
     stream = sys.stderr if stream is None else stream
     print(
         f"compiling solver kernels (first run only, about {estimate_seconds(cold):.0f} s)...",
@@ -153,13 +170,16 @@ def ensure_compiled(groups: Iterable[str], stream=None) -> dict[str, float]:
         flush=True,
     )
     measured = {}
+    cpu = {}
     for g in cold:
         t0 = time.perf_counter()
+        c0 = time.process_time()
         WARM[g]()
         measured[g] = time.perf_counter() - t0
+        cpu[g] = time.process_time() - c0
         print(f"  {g}: {measured[g]:.0f} s", file=stream, flush=True)
-    _record_seconds(measured)
-    return measured
+    _record_seconds(measured, cpu)
+    return measured, cpu
 
 
 # ----------------------------------------------------------------------------------------
@@ -167,7 +187,7 @@ def ensure_compiled(groups: Iterable[str], stream=None) -> dict[str, float]:
 # ----------------------------------------------------------------------------------------
 
 
-def _system(law=None):
+def _system_of(law=None):
     """A small 2-DOF system (the idealized brake rig; bristle law unless ``law``)."""
     from creepgroan.friction import Bristle
     from creepgroan.models import Pad, Schedule, Shaft, TwoDof
@@ -192,16 +212,22 @@ def _warm_radau() -> None:
 
     from creepgroan.solvers.smooth import integrate
 
-    system = _system()
+    system = _system_of()
     y0 = _state(system)
     times = np.linspace(0.0, 2e-3, 9)
     seg = integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6)
     integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6, stop_at_zero_velocity=True)
     system.outputs(times[: seg.n_samples], seg.samples[: seg.n_samples])
-    system.jacobians_at(np.full(2, 0.2), np.full(2, 2520.0), seg.samples[:2])
     system.rhs(0.0, y0)
     system.jacobian(0.0, y0)
     system.sliding_velocity(0.0, y0)
+
+
+def _warm_stability() -> None:
+    import numpy as np
+
+    system = _system_of()
+    system.jacobians_at(np.full(2, 0.2), np.full(2, 2520.0), np.tile(_state(system), (2, 1)))
 
 
 def _warm_rodas() -> None:
@@ -209,7 +235,7 @@ def _warm_rodas() -> None:
 
     from creepgroan.solvers.smooth import Rodas4, Rodas5P, integrate
 
-    system = _system()
+    system = _system_of()
     times = np.linspace(0.0, 2e-3, 9)
     for solver in (Rodas4(), Rodas5P()):
         integrate(system, _state(system), 0.0, 2e-3, times, rtol=1e-6, solver=solver)
@@ -220,7 +246,7 @@ def _warm_cycles() -> None:
 
     from creepgroan.solvers.cycles import N_FIELDS, stick_slip_cycle
 
-    system = _system()
+    system = _system_of()
     scales = system.typical_scales()
     out = np.empty(N_FIELDS)
     stick_slip_cycle(
@@ -235,7 +261,7 @@ def _warm_switch() -> None:
     from creepgroan.friction import Coulomb
     from creepgroan.solvers.switch import solve_switch
 
-    system = _system(Coulomb(0.334, 0.325))
+    system = _system_of(Coulomb(0.334, 0.325))
     y0 = _state(system)
     solve_switch(
         system.mechanics, system.law, system.speed, system.normal_force, y0, False,
@@ -248,7 +274,7 @@ def _warm_orbits() -> None:
 
     from creepgroan.solvers.orbits import flow_kernel
 
-    system = _system()
+    system = _system_of()
     y0 = _state(system)
     n = y0.size
     tau = np.linspace(0.0, 1.0, 5)
@@ -260,6 +286,7 @@ def _warm_orbits() -> None:
 
 WARM: dict[str, Callable[[], None]] = {
     "radau": _warm_radau,
+    "stability": _warm_stability,
     "rodas": _warm_rodas,
     "cycles": _warm_cycles,
     "switch": _warm_switch,
@@ -267,8 +294,8 @@ WARM: dict[str, Callable[[], None]] = {
 }
 
 
-def _compile_in_process(groups: tuple[str, ...]) -> dict[str, float]:
-    return ensure_compiled(groups, stream=io.StringIO())
+def _compile_in_process(groups: tuple[str, ...]) -> tuple[dict[str, float], dict[str, float]]:
+    return _compile(groups, stream=io.StringIO())
 
 
 def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
@@ -296,13 +323,18 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
         for chain in chains:
             measured.update(ensure_compiled(chain, stream=stream))
         return measured
+    cpu: dict[str, float] = {}
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futures = {pool.submit(_compile_in_process, chain): chain for chain in chains}
         for fut in as_completed(futures):
-            done = fut.result()
+            done, done_cpu = fut.result()
             for g, seconds in done.items():
                 print(f"  {g}: {seconds:.0f} s", file=stream, flush=True)
-            measured.update(done)
-    _record_seconds(measured)
+            # A group two chains need is compiled by one; the other loads it (~0 s).
+            for g, seconds in done.items():
+                measured[g] = max(seconds, measured.get(g, 0.0))
+            for g, seconds in done_cpu.items():
+                cpu[g] = max(seconds, cpu.get(g, 0.0))
+    _record_seconds(measured, cpu)
     return measured

@@ -123,6 +123,7 @@ __all__ = [
     "STATUS_MESSAGES",
     "rodas4_kernel",
     "rodas5p_kernel",
+    "rodas_kernel",
 ]
 
 EPS = np.finfo(float).eps
@@ -342,7 +343,7 @@ def _time_to_kink(t, y, f, sf, si, delt):
 
 
 @njit(cache=True, error_model="numpy")
-def _integrate(
+def rodas_kernel(
     gamma, a, cc, c, d, hd, err_exp,
     sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step, max_steps,
     fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
@@ -351,6 +352,8 @@ def _integrate(
 
     ``err_exp`` is ``1 / (q + 1)`` for the embedded order ``q``. The other
     arguments and the result are those of :func:`creepgroan.solvers.radau.integrate_kernel`.
+    The method is data: every tableau runs through this one compiled kernel (one compile
+    for Rodas4 and Rodas5P alike), see :func:`rodas4_kernel` and :func:`rodas5p_kernel`.
     """
     n = y0.shape[0]
     s = c.shape[0]
@@ -549,31 +552,33 @@ def _integrate(
     return status, k_sample
 
 
-_R4_EXP = 1.0 / (RODAS4[7] + 1)
-_R5P_EXP = 1.0 / (RODAS5P[7] + 1)
+def _kernel_args(method):
+    """The leading arguments of :func:`rodas_kernel` for ``(gamma, A, C, c, d, H, ...)``."""
+    gamma, a, cc, c, d, hd, _, q, _ = method
+    return (gamma, a, cc, c, d, hd, 1.0 / (q + 1))
 
 
-@njit(cache=True, error_model="numpy")
+_R4_ARGS = _kernel_args(RODAS4)
+_R5P_ARGS = _kernel_args(RODAS5P)
+
+
 def rodas4_kernel(
     sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step, max_steps,
     fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
 ):  # fmt: skip
     """Rodas4: :func:`creepgroan.solvers.radau.integrate_kernel`'s signature and semantics."""
-    return _integrate(
-        0.25, _R4_A, _R4_C, _R4_c, _R4_d, _R4_H, _R4_EXP,
-        sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step, max_steps,
-        fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
+    return rodas_kernel(
+        *_R4_ARGS, sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step,
+        max_steps, fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
     )  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
 def rodas5p_kernel(
     sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step, max_steps,
     fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
 ):  # fmt: skip
     """Rodas5P: :func:`creepgroan.solvers.radau.integrate_kernel`'s signature and semantics."""
-    return _integrate(
-        0.21193756319429014, _R5P_A, _R5P_C, _R5P_c, _R5P_d, _R5P_H, _R5P_EXP,
-        sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step, max_steps,
-        fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
+    return rodas_kernel(
+        *_R5P_ARGS, sf, si, y0, t0, t1, breaks, sample_t, k_sample, rtol, atol, first_step,
+        max_steps, fixed_step, event_direction, event_level, samples_out, y_out, err_out, stats,
     )  # fmt: skip

@@ -156,6 +156,7 @@ class CompiledSystem:
 
     def jacobians_at(self, speeds, normal_forces, states) -> np.ndarray:
         """Analytic Jacobians at a batch of (speed, normal force, state) points."""
+        ensure_compiled(("stability",))
         speeds = np.ascontiguousarray(speeds, dtype=float)
         forces = np.ascontiguousarray(normal_forces, dtype=float)
         states = np.ascontiguousarray(states, dtype=float)
