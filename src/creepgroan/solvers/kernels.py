@@ -61,8 +61,7 @@ NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch":
 #: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
 #: the estimate until this machine has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 45.0, "stability": 2.0, "rodas": 27.0, "cycles": 15.0, "switch": 15.0,
-    "orbits": 15.0,
+    "radau": 25.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
