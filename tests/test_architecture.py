@@ -12,6 +12,7 @@ import-linter's contract in pyproject.toml, run by ``make test``).
 from __future__ import annotations
 
 import ast
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -68,15 +69,22 @@ CALL_TIME_MODULES = {
     # the process pool and the dask cluster of maps and studies, loaded when work runs in
     # parallel (the module moved out of analysis/maps.py)
     "creepgroan/analysis/tasks.py",
+    # numba's cache loader is patched once the kernels' package has chosen the cache directory
+    # (which has to happen before numba is imported)
+    "creepgroan/_numba.py",
 }
 
 HEAVY = ("matplotlib", "dask", "distributed", "pyuff", "nptdms", "h5py")
 
 
-def _modules():
-    for path in sorted(PACKAGE.rglob("*.py")):
-        rel = path.relative_to(SRC).as_posix()
-        yield rel, ast.parse(path.read_text(encoding="utf-8"), filename=rel)
+@functools.cache
+def _modules() -> tuple[tuple[str, ast.Module], ...]:
+    """Every module of the package, parsed once for all the checks of this file."""
+    return tuple(
+        (rel, ast.parse(path.read_text(encoding="utf-8"), filename=rel))
+        for path in sorted(PACKAGE.rglob("*.py"))
+        for rel in [path.relative_to(SRC).as_posix()]
+    )
 
 
 def _package_of(rel: str) -> tuple[str, ...]:
@@ -87,18 +95,28 @@ def _package_of(rel: str) -> tuple[str, ...]:
 
 def _imports(tree):
     """(node, module, imported names, inside a function) for every import."""
+    return _IMPORTS[tree] if tree in _IMPORTS else _IMPORTS.setdefault(tree, _find_imports(tree))
+
+
+#: The imports of each parsed module (the trees of :func:`_modules` live as long as the file).
+_IMPORTS: dict = {}
+
+
+def _find_imports(tree) -> list:
     nested = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
             for sub in ast.walk(node):
                 if isinstance(sub, ast.Import | ast.ImportFrom):
                     nested.add(id(sub))
+    found = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            yield node, node.module, [a.name for a in node.names], id(node) in nested
+            found.append((node, node.module, [a.name for a in node.names], id(node) in nested))
         elif isinstance(node, ast.Import):
             for alias in node.names:
-                yield node, alias.name, [], id(node) in nested
+                found.append((node, alias.name, [], id(node) in nested))
+    return found
 
 
 def _private_owner(module: str, names: list[str]) -> list[tuple[str, tuple[str, ...]]]:

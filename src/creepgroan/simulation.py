@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
+from creepgroan import _numba, _xarray
 from creepgroan._validate import instance, real, real_positive, tolerance
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
@@ -35,6 +35,9 @@ __all__ = [
     "simulate",
     "to_dataset",
 ]
+
+_xarray.install()  # xarray without probes for array libraries nobody imported (idempotent)
+_numba.install()  # cached kernels load without the refresh of Numba's whole compiler
 
 #: The initial states ``simulate`` knows (``--initial``).
 INITIAL_STATES = ("stick", "equilibrium", "rest")
