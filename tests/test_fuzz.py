@@ -32,6 +32,20 @@ FUZZ = settings(
 )
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _collect_only_what_the_commands_made():
+    """Each ``run_cli``'s ``gc.collect()`` walks only the objects made after this module began.
+
+    What the collection is there to find, the garbage a command leaves (a file that only a
+    reference cycle held), is all made after the freeze; a collection of the test process's
+    whole heap (numba, xarray, pandas, hypothesis) cost many times what most commands do.
+    """
+    gc.collect()
+    gc.freeze()
+    yield
+    gc.unfreeze()
+
+
 def _listing(d: Path) -> list[str]:
     return sorted(str(p.relative_to(d)) for p in d.rglob("*"))
 
