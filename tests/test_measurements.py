@@ -371,3 +371,68 @@ def test_detect_command_shows_the_unscaled_data_warning_on_one_line(
         assert creepgroan.cli.main.main(["detect", str(path)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("UnscaledDataWarning: ") and "RAW UNSCALED" in err[0]
+
+
+_TRUNCATED_READS = """
+import sys
+from creepgroan.errors import ParameterError
+from creepgroan.io.measurements import read_raw
+from creepgroan.io.netcdf import read_netcdf
+
+whole, cut, read = sys.argv[1], sys.argv[2], {"h5": read_raw, "nc": read_netcdf}[sys.argv[3]]
+data = open(whole, "rb").read()
+for at in map(int, sys.argv[4:]):
+    with open(cut, "wb") as fh:
+        fh.write(data[:at])
+    try:
+        read(cut)
+        print(at, "read")
+    except ParameterError as exc:
+        print(at, "error", str(exc).replace(chr(10), " "))
+    sys.stdout.flush()
+"""
+
+
+@pytest.mark.parametrize("suffix", [".h5", ".nc"])
+def test_a_truncated_hdf5_file_is_refused_at_once_wherever_it_is_cut(tmp_path, suffix):
+    """Cut at every byte of the superblock and at 150 places after it, in a subprocess with a
+    timeout (an HDF5 library stuck on metadata that points past the end fails the test, not
+    the suite): each cut file is refused with its length and the length it was written with."""
+    import subprocess
+    import sys
+
+    import h5py
+
+    from creepgroan.io.netcdf import write_netcdf
+
+    whole = tmp_path / f"whole{suffix}"
+    t = np.arange(400) / 1000.0
+    if suffix == ".h5":  # a recording as the rig's logger writes it
+        with h5py.File(whole, "w") as fh:
+            fh.attrs["sample_rate"] = 1000.0
+            for name, unit, values in (("time", "s", t), ("torsion_angle", "rad", np.sin(t))):
+                fh.create_dataset(name, data=values).attrs["units"] = unit
+    else:
+        ds = xr.Dataset({"torsion_angle": ("time", np.sin(t), {"units": "rad"})}, {"time": t})
+        write_netcdf(ds, whole)
+    size = whole.stat().st_size
+    places = sorted({*range(8, 120), *np.linspace(120, size - 1, 150).astype(int).tolist()})
+    key = suffix.lstrip(".")
+    out = subprocess.run(
+        [sys.executable, "-c", _TRUNCATED_READS, str(whole), str(tmp_path / f"cut{suffix}"), key]
+        + [str(p) for p in places],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        check=True,
+    )
+    rows = [line.split(" ", 2) for line in out.stdout.splitlines()]
+    assert [int(r[0]) for r in rows] == places
+    for at, outcome, text in rows:
+        assert outcome == "error", (at, outcome)
+        assert "truncated" in text and "\n" not in text, (at, text)
+        if int(at) >= 120:  # past the superblock: the two lengths
+            assert f"{at} of the {size} bytes" in text, (at, text)
+    from creepgroan.io._hdf5 import truncation
+
+    assert truncation(whole) is None

@@ -57,6 +57,7 @@ import scipy.io
 import xarray as xr
 
 from creepgroan.errors import ParameterError
+from creepgroan.io._hdf5 import truncation
 from creepgroan.io.canonical import (
     UNIFORM_TOLERANCE,
     UnscaledDataWarning,
@@ -262,6 +263,9 @@ def _read_hdf5(path: str) -> RawFile:
     import h5py
 
     raw = RawFile(path, "hdf5")
+    cut = truncation(path)
+    if cut is not None:
+        raise ParameterError(path, f"not a readable HDF5 file ({cut})")
     try:
         with h5py.File(path, "r") as fh:
             for key in ("sample_rate", "start_time"):

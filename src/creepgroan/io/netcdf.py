@@ -39,6 +39,7 @@ import xarray as xr
 from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
+from creepgroan.io._hdf5 import truncation
 
 ENGINE = "h5netcdf"
 
@@ -347,6 +348,9 @@ def read_netcdf(path: str | Path) -> xr.Dataset:
         hdf5 = False
     if not hdf5:
         raise ParameterError(str(path), "not a NetCDF-4 file (no HDF5 signature)")
+    cut = truncation(path)
+    if cut is not None:
+        raise ParameterError(str(path), f"not a readable NetCDF file ({cut})")
     reason = None
     with _quiet_half_open_files():
         try:
