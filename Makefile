@@ -30,7 +30,8 @@ demo: $(STAMP)
 	@echo "results under ./out/"
 
 # Test processes in parallel (pytest-xdist): "auto" is one per core; whole files per
-# process, so that the module-scoped fixtures are computed once.
+# process, so that the module-scoped fixtures are computed once, handed out longest first
+# (tests/conftest.py LONGEST_FIRST; xdist's own reordering would put them last).
 PYTEST_WORKERS ?= auto
 
 test: $(STAMP)
@@ -42,7 +43,7 @@ test: $(STAMP)
 	@command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1 || \
 	    echo "!!!!!!!! NO BROWSER: chromium + chromedriver missing, the browser tests of" \
 	         "report and explore are SKIPPED (apt-get install chromium chromium-driver) !!!!!!!!"
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks examples

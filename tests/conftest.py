@@ -6,6 +6,44 @@ import pytest
 
 import creepgroan.cli.main
 
+#: The test files that take longest, longest first (their share of a whole run's time, roughly;
+#: order only, no timing is checked). pytest-xdist's ``--dist loadfile --no-loadscope-reorder``
+#: (``make test``) hands whole files to the workers in collection order: starting with the
+#: longest keeps both workers busy to the end, where the default order (most tests first) left
+#: a long file with few tests to run alone at the end.
+LONGEST_FIRST = (
+    "test_explorer.py",
+    "test_startup.py",
+    "test_ramps.py",
+    "test_reliability_processes.py",
+    "test_identify_methods.py",
+    "test_manoeuvres.py",
+    "test_readme.py",
+    "test_maps.py",
+    "test_identify_bristle.py",
+    "test_report.py",
+    "test_dither.py",
+    "test_plot_simulation.py",
+    "test_robustness_cli.py",
+    "test_reliability.py",
+    "test_switch_coulomb.py",
+    "test_experimental_map.py",
+    "test_units_formats.py",
+    "test_rodas.py",
+    "test_frf.py",
+    "test_cli_simulate.py",
+    "test_validation.py",
+    "test_fuzz.py",
+    "test_events.py",
+    "test_continuation_cli.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The files of :data:`LONGEST_FIRST` first, in its order; each file's tests in order."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
 
 @pytest.fixture
 def cli():
