@@ -10,7 +10,10 @@ measured the same way in the same run:
 * ``creepgroan presets``, ``presets show idealized-brake`` and ``--help`` (target
   <= 0.4 s for ``presets``);
 * ``creepgroan simulate idealized-brake --speed 0.2 --pressure 9 --duration 2
-  --out x.nc`` (target <= 1.2 s), after one untimed run that fills the cache.
+  --out x.nc`` (target <= 1.2 s), after one untimed run that fills the cache;
+* the same simulation with Numba's own loading of cached kernels (the full refresh of its
+  compiler before the first load, :mod:`creepgroan._numba` not installed): the baseline of
+  the ratio printed last.
 """
 
 from __future__ import annotations
@@ -71,12 +74,21 @@ def main() -> None:
             ("creepgroan --help", [*CLI, "--help"], None),
             ("simulate --duration 2 --out x.nc", sim, 1.2),
         ]
+        plain = "import creepgroan._numba as n, sys; n.install = lambda: None; "
+        plain += "from creepgroan.cli.main import main; sys.exit(main(sys.argv[1:]))"
+        rows.append(
+            ("simulate, Numba's own cache load", [sys.executable, "-c", plain, *sim[3:]], None)
+        )
+        times = {}
         for label, cmd, target in rows:
             wall, cpu = best_wall(cmd, args.runs)
+            times[label] = wall, cpu
             verdict = "" if target is None else f"  (target <= {target:g} s: "
             if target is not None:
                 verdict += "met)" if wall <= target else "NOT met)"
             print(f"  {label:34s} {wall:6.3f} s  (CPU {cpu:6.3f} s){verdict}")
+        (wall, cpu), (wall0, cpu0) = times[rows[-2][0]], times[rows[-1][0]]
+        print(f"  simulate / Numba's own cache load: wall {wall / wall0:.2f}, CPU {cpu / cpu0:.2f}")
 
 
 if __name__ == "__main__":
