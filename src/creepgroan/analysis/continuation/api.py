@@ -31,12 +31,15 @@ def continuation(
     Parameters
     ----------
     model : BrakeModel
-        With a smooth friction law (bristle, Dahl, ...).
+        With a smooth friction law (bristle, Dahl, ...): the branch born at the Hopf
+        point; or a set-valued one (Coulomb, Stribeck): the branch of stick-slip orbits
+        of the switch method (:mod:`.switch_family`), from a simulated cycle to its fold.
     parameter : str
         ``speed`` [rad/s], ``pressure`` [bar], ``normal_force`` [N] or a model-file
         key ``section.key`` (SI).
     lo, hi : float
-        The range; it must contain the Hopf point (steady sliding changes stability).
+        The range; for a smooth law it must contain the Hopf point (steady sliding
+        changes stability), for a set-valued law a stick-slip cycle.
     speed, pressure, normal_force : float, optional
         The operating values held (default: the model's).
     settings : ContinuationSettings, optional
@@ -63,6 +66,12 @@ def continuation(
     if parameter in ("speed", "pressure", "normal_force") and lo < 0:
         raise ParameterError(f"--{parameter.replace('_', '-')}", "must be >= 0")
     t0 = time.perf_counter()
+    if model.friction.set_valued:
+        from creepgroan.analysis.continuation.switch_family import switch_continuation
+
+        fam = Family.of(model, parameter, speed=speed, pressure=pressure,
+                        normal_force=normal_force, set_valued=True)  # fmt: skip
+        return switch_continuation(model, fam, lo, hi, settings, progress)
     fam = Family.of(model, parameter, speed=speed, pressure=pressure, normal_force=normal_force)
     points, (p_h, lam), events, sh = continue_orbits(fam, lo, hi, settings, progress)
     orbits = [p.orbit for p in points]

@@ -87,8 +87,9 @@ class Family:
         speed: float | None = None,
         pressure: float | None = None,
         normal_force: float | None = None,
+        set_valued: bool = False,
     ) -> Family:
-        if model.friction.set_valued:
+        if model.friction.set_valued and not set_valued:
             raise ParameterError(
                 "continuation",
                 f"needs a smooth friction law (bristle, Dahl, ...), got {model.friction.name!r}",
