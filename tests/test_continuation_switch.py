@@ -108,3 +108,116 @@ def test_saltation_monodromy_matches_finite_differences_of_the_switch_flow(d_the
     mu = np.sort(np.abs(orbit.multipliers))
     assert abs(orbit.trivial - 1.0) < 1e-6  # the shift along the orbit
     assert mu[0] < 1e-9  # the stick phase forgets the sliding velocity
+
+
+def _grazing_speed_closed_form(damping: float) -> float:
+    """Speed where the damped one-dof slip from break-away just returns to v = 0.
+
+    Independent of the code under test: the slip is ``I u'' + d u' + k u = 0`` about
+    the sliding equilibrium, from ``u(0) = ((mu_s - mu_d) N r - d Omega0) / k``,
+    ``u'(0) = Omega0`` (stick ends with ``dtheta_dot = Omega0`` and ``k dtheta + d Omega0 =
+    mu_s N r``, Eq. 3.6-3.7); the slip ends where ``u'`` climbs back to ``Omega0`` (``v =
+    r (Omega0 - dtheta_dot) = 0``). Grazing: the first maximum of ``u'`` equals ``Omega0``.
+    """
+    from scipy.optimize import brentq
+
+    w0 = math.sqrt(K_TH / I_D)
+    zeta = damping / (2 * math.sqrt(K_TH * I_D))
+    sig, wd = zeta * w0, w0 * math.sqrt(1 - zeta**2)
+
+    def excess(speed):
+        u0 = ((MU_S - MU_D) * N0 * R - damping * speed) / K_TH
+        c1, c2 = u0, (speed + sig * u0) / wd
+
+        def rate(t):
+            e = math.exp(-sig * t)
+            return e * (
+                (c2 * wd - sig * c1) * math.cos(wd * t) - (c1 * wd + sig * c2) * math.sin(wd * t)
+            )
+
+        ts = np.linspace(1e-9, 2 * math.pi / wd, 4001)
+        r = np.array([rate(t) for t in ts])
+        k = int(np.argmin(r))
+        k_max = k + int(np.argmax(r[k:]))
+        from scipy.optimize import minimize_scalar
+
+        best = minimize_scalar(
+            lambda t: -rate(t),
+            bounds=(ts[max(k_max - 1, 0)], ts[min(k_max + 1, 4000)]),
+            method="bounded",
+            options={"xatol": 1e-14},
+        )
+        return -best.fun - speed
+
+    return brentq(excess, 1e-4, 1.0, xtol=1e-14)
+
+
+@pytest.fixture(scope="module")
+def damped_branch():
+    return continuation(one_dof_model(damping=D_TH, speed=0.005), "speed", 0.002, 0.1)
+
+
+def test_one_dof_damped_fold_is_the_grazing_closed_form_and_the_simulated_boundary(damped_branch):
+    b = damped_branch
+    w_c = _grazing_speed_closed_form(D_TH)
+    fold = b.first("fold")
+    assert fold == pytest.approx(w_c, rel=1e-6)
+    assert b.first("grazing") == pytest.approx(fold)
+    assert b._fold_is_boundary(b.events["fold"][0])
+    assert b.parameter.max() <= fold * (1 + 1e-6) and b.parameter.min() == pytest.approx(0.002)
+    # the I/II boundary by plain simulations from stick (what the map bisects), 0.5 %
+    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
+
+    model = one_dof_model(damping=D_TH)
+    assert find_stick_slip_cycle(model, speed=0.995 * fold).exists
+    assert not find_stick_slip_cycle(model, speed=1.005 * fold).exists
+    # the summary names the fold as the I/II boundary
+    assert "(I/II boundary)" in b.summary() and "hopf: none" in b.summary()
+
+
+def test_stable_orbit_equals_long_simulation_two_dof():
+    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
+    from creepgroan.io.presets import resolve_model
+
+    model = resolve_model("idealized-brake-coulomb")
+    b = continuation(model, "pressure", 2.6, 3.0, speed=0.2)
+    assert b.parameter.max() == pytest.approx(3.0, rel=1e-12)
+    k = int(np.argmax(b.parameter))
+    assert b.stable[k]
+    cyc = find_stick_slip_cycle(model, speed=0.2, pressure=3.0)
+    assert cyc.exists and cyc.converged
+    assert b.period[k] == pytest.approx(cyc.period, rel=5e-3)
+    assert b.amplitude[k] == pytest.approx(cyc.amplitude, rel=5e-3)
+    np.testing.assert_allclose(b.trivial_error, 0.0, atol=1e-6)
+    ds = b.to_dataset()
+    assert math.isnan(ds.attrs["hopf"]) and ds.sizes["multiplier"] == 4
+
+
+def test_stribeck_branch_matches_simulation_and_has_trivial_multiplier():
+    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
+    from creepgroan.friction import Stribeck
+
+    model = BrakeModel(
+        OneDof(Shaft(I_D, K_TH, 0.2, R)), Stribeck(MU_S, MU_D, 0.01, 1.0),
+        Operating(speed=0.03, normal_force=N0),
+    )  # fmt: skip
+    b = continuation(model, "speed", 0.025, 0.03)
+    k = int(np.argmax(b.parameter))
+    assert b.parameter[k] == pytest.approx(0.03, rel=1e-12)
+    cyc = find_stick_slip_cycle(model, speed=0.03)
+    assert b.period[k] == pytest.approx(cyc.period, rel=5e-3)
+    assert b.amplitude[k] == pytest.approx(cyc.amplitude, rel=5e-3)
+    np.testing.assert_allclose(b.trivial_error, 0.0, atol=1e-6)
+    np.testing.assert_allclose(np.abs(b.multipliers[:, 1]), 0.0, atol=1e-9)
+
+
+def test_stribeck_exponent_two_is_refused():
+    from creepgroan.errors import ParameterError
+    from creepgroan.friction import Stribeck
+
+    model = BrakeModel(
+        OneDof(Shaft(I_D, K_TH, 0.2, R)), Stribeck(MU_S, MU_D, 0.01, 2.0),
+        Operating(speed=0.03, normal_force=N0),
+    )  # fmt: skip
+    with pytest.raises(ParameterError, match="stribeck_exponent = 1"):
+        continuation(model, "speed", 0.025, 0.03)

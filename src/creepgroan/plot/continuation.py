@@ -28,6 +28,12 @@ def _regions(branch) -> list[tuple[float, float, int]]:
     lo, hi = _limits(branch)
     h = branch.hopf
     fold = branch.first("fold")
+    if not np.isfinite(h):  # a stick-slip branch of a set-valued law: II up to its end
+        if not np.isfinite(fold):
+            return [(lo, hi, 2 if branch.stable.any() else 1)]
+        spans = [(lo, fold, 2), (fold, hi, 1)] if np.median(x) < fold else [
+            (lo, fold, 1), (fold, hi, 2)]  # fmt: skip
+        return [(a, b, r) for a, b, r in spans if b > a]
     near = x[1] if x.size > 1 else h
     sub = near < h  # the unstable cycle lies on the stable side of sliding: subcritical
     spans = []
@@ -67,7 +73,7 @@ def _draw(ax, branch) -> None:
 
 def _points(branch, kind: str) -> list[tuple[float, float]]:
     if kind == "hopf":
-        return [(branch.hopf, 0.0)]
+        return [(branch.hopf, 0.0)] if np.isfinite(branch.hopf) else []
     return [(e["parameter"], e["amplitude"]) for e in branch.events.get(kind, [])]
 
 

@@ -89,7 +89,9 @@ class Branch:
             f"branch of periodic orbits along {self.parameter_name}"
             + (f" at {held}" if held else "")
             + f": {self.parameter.size} orbits",
-            f"hopf: {self.parameter_name} = {self.hopf:.6g}{unit}, {self.hopf_frequency:.4g} Hz",
+            f"hopf: {self.parameter_name} = {self.hopf:.6g}{unit}, {self.hopf_frequency:.4g} Hz"
+            if np.isfinite(self.hopf)
+            else "hopf: none (a branch of stick-slip orbits, started from a simulated cycle)",
         ]
         for kind in ("grazing", "fold", "period_doubling", "torus"):
             found = self.events.get(kind, [])
@@ -112,6 +114,8 @@ class Branch:
         return "\n".join(lines)
 
     def _fold_is_boundary(self, ev: dict) -> bool:
+        if "boundary" in ev:  # set by the stick-slip branches of set-valued laws
+            return bool(ev["boundary"])
         k = int(ev.get("index", -1))
         if k < 0 or k + 2 >= self.stable.size:
             return False

@@ -194,16 +194,17 @@ def _correct_fixed(sh: SwitchShooter, x0: np.ndarray):
         return g, jac[:, : n + 2]
 
     xu = x0[: n + 2]
-    for _ in range(6):
+    for _ in range(12):
         sol = _newton(fun, xu)
         if sol is None:
             return None
         xu = sol[0]
         u, pp = sh.unpack(np.append(xu, p))
-        if not sh.system(pp).adapt(u):
+        sysm = sh.system(pp)
+        if not sysm.adapt(u):
             return np.append(xu, p)
-        sh.tau = sh.system(pp).tau
-    return np.append(xu, p)
+        sh.tau = sysm.tau
+    return None
 
 
 def _step(sh: SwitchShooter, prev: _Point, ds: float, at: float | None = None):
@@ -276,7 +277,7 @@ def _continue(sh: SwitchShooter, start: _Point, direction: float, lo: float, hi:
     return points
 
 
-def _refine_fold(sh: SwitchShooter, left: _Point, right: _Point, rounds: int = 8) -> dict:
+def _refine_fold(sh: SwitchShooter, left: _Point, right: _Point, rounds: int = 12) -> dict:
     """The fold between two orbits by bisecting the arclength (as the smooth driver does)."""
     n1 = sh.n + 2
     sign = np.sign(left.tangent[n1])
@@ -306,6 +307,40 @@ def _refine_fold(sh: SwitchShooter, left: _Point, right: _Point, rounds: int = 8
     third = min(rest, key=lambda q: abs(q.arclength - mid))
     trio = sorted([left, right, third], key=lambda q: q.arclength)
     return fold_of(trio)
+
+
+def _graze_rate(sh: SwitchShooter, x: np.ndarray) -> float:
+    """``dv/dt`` at the end of the slip phase, over ``r Omega0 / T_0`` (0 at a grazing)."""
+    u, p = sh.unpack(x)
+    sysm = sh.system(p)
+    x1 = sysm.slip(u[: sh.n], float(u[sh.n]), False)[0]
+    rate = float(sysm.phases.velocity_output @ sysm.slip_rate(x1))
+    return rate * sh.time_ref / max(sysm.phases.velocity_offset, 1e-300)
+
+
+def _grazing_fold(sh: SwitchShooter, x_guess: np.ndarray) -> dict | None:
+    """The fold that ends the branch, exactly: the orbit whose slip ends with ``dv/dt = 0``.
+
+    Newton on the shooting equations plus that grazing condition (``n + 3`` equations in
+    ``X``; the condition's row by central differences).
+    """
+
+    def fun(x):
+        g, jac = sh.equations(x)
+        row = np.empty(x.size)
+        for j in range(x.size):
+            h = 1e-7 * max(abs(x[j]), 1e-3)
+            e = np.zeros(x.size)
+            e[j] = h
+            row[j] = (_graze_rate(sh, x + e) - _graze_rate(sh, x - e)) / (2 * h)
+        return np.append(g, _graze_rate(sh, x)), np.vstack([jac, row])
+
+    sol = _newton(fun, x_guess, max_iter=10, tol=1e-10)
+    if sol is None:
+        return None
+    x = sol[0]
+    o = sh.orbit(x)
+    return {"parameter": o.parameter, "period": o.period, "amplitude": o.amplitude}
 
 
 def _start(family: Family, lo: float, hi: float, rtol: float):
@@ -342,12 +377,12 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
         events (lists of dicts with ``parameter``, ``period``, ``amplitude``, ``index``).
     """
     settings = settings or ContinuationSettings()
-    rtol = max(settings.rtol, 1e-10)
+    rtol = min(settings.rtol, 1e-10)
     p0, sysm, u0 = _start(family, lo, hi, rtol)
     n = sysm.n
     slip, stick = sysm.samples(u0)
     ys = np.vstack([slip, stick])
-    scale = np.maximum(np.ptp(ys, axis=0), 1e-6 * np.max(np.abs(ys), axis=0))
+    scale = np.maximum(np.ptp(ys, axis=0), np.max(np.abs(ys), axis=0))
     scale = np.where(scale > 0, scale, 1.0)
     sh = SwitchShooter(family, scale, float(u0[n] + u0[n + 1]), p0 if p0 != 0 else 1.0, rtol,
                        sysm.tau)  # fmt: skip
@@ -364,20 +399,32 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
     events: dict[str, list[dict]] = {"fold": [], "grazing": [], "period_doubling": [],
                                      "torus": []}  # fmt: skip
     for run in (fwd, bwd):
-        k_fold = None
-        for k in range(len(run) - 1):
-            if run[k].tangent[n + 2] * run[k + 1].tangent[n + 2] < 0:
-                k_fold = k
-                break
-        if k_fold is not None:
-            ev = _refine_fold(sh, run[k_fold], run[k_fold + 1])
+        ended = not run[-1].admissible
+        folds = [
+            k for k in range(len(run) - 1)
+            if run[k].tangent[n + 2] * run[k + 1].tangent[n + 2] < 0
+        ]  # fmt: skip
+        bounded = False
+        for k in folds:
+            ev = _refine_fold(sh, run[k], run[k + 1])
+            # the fold where the branch ends in a grazing of the slip phase bounds the
+            # stick-slip region (I/II); the others are saddle-nodes inside it
+            ev["boundary"] = bool(ended and k == folds[-1] and len(run) - 2 - k <= 3)
+            if ev["boundary"]:
+                exact = _grazing_fold(sh, run[k].x)
+                if exact is not None and abs(exact["parameter"] - ev["parameter"]) < 1e-3 * abs(
+                    ev["parameter"]
+                ):
+                    ev.update(exact)
+            bounded = bounded or ev["boundary"]
             events["fold"].append(ev)
-            if not run[-1].admissible:
+            if ev["boundary"]:
                 events["grazing"].append(dict(ev))
-        elif not run[-1].admissible:
+        if ended and not bounded:
             a = run[-2]
             events["grazing"].append({"parameter": a.orbit.parameter, "period": a.orbit.period,
                                       "amplitude": a.orbit.amplitude})  # fmt: skip
+    events["fold"].sort(key=lambda ev: not ev["boundary"])
     # the branch in order of the parameter's arclength, admissible orbits only
     pts = [q for q in bwd[::-1] if q.admissible] + [q for q in fwd[1:] if q.admissible]
     if pts and pts[0].orbit.parameter > pts[-1].orbit.parameter:

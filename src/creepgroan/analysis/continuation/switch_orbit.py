@@ -182,7 +182,9 @@ class SwitchSystem:
         return slip, stick
 
     def admissible(self, u: np.ndarray) -> bool:
-        """Slip with ``v > 0`` inside, stick within the bound ``|F_stick| <= mu_s N``."""
+        """Slip with ``v > 0`` inside, reaching ``v = 0`` from above (``dv/dt <= 0``; past
+        a grazing fold the root is the second one, where ``v`` comes back from below), stick
+        within the bound ``|F_stick| <= mu_s N``."""
         n = self.n
         if not (u[n] > 0 and u[n + 1] > 0):
             return False
@@ -190,8 +192,11 @@ class SwitchSystem:
         vel_scale = max(self.phases.velocity_offset, 1e-300)
         v = self.phases.velocity(slip[1:-1])
         force = self.phases.stick_force(stick)
+        rate = float(self.phases.velocity_output @ self.slip_rate(slip[-1]))
+        t1 = float(u[n])
         return bool(
-            np.all(v > -1e-7 * vel_scale)
+            rate <= 1e-9 * vel_scale / t1
+            and np.all(v > -1e-7 * vel_scale)
             and np.all(np.abs(force) <= self.break_force * (1.0 + 1e-7) + 1e-12)
         )
 
