@@ -339,8 +339,13 @@ def _grazing_fold(sh: SwitchShooter, x_guess: np.ndarray) -> dict | None:
     if sol is None:
         return None
     x = sol[0]
-    o = sh.orbit(x)
-    return {"parameter": o.parameter, "period": o.period, "amplitude": o.amplitude}
+    u, p = sh.unpack(x)
+    if not sh.system(p).admissible(u):
+        return None
+    # (no multipliers here: the saltation matrix of a tangential slip end is unbounded)
+    slip, stick = sh.system(p).samples(u)
+    amplitude = float(np.ptp(np.concatenate([slip[:, 0], stick[:, 0]])))
+    return {"parameter": p, "period": float(u[sh.n] + u[sh.n + 1]), "amplitude": amplitude}
 
 
 def _start(family: Family, lo: float, hi: float, rtol: float):

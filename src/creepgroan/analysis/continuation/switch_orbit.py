@@ -253,7 +253,10 @@ class StickSlipOrbit:
 def make_orbit(system: SwitchSystem, u: np.ndarray, p: float) -> StickSlipOrbit:
     n = system.n
     mono = system.monodromy(u)
-    mult = np.linalg.eigvals(mono)
+    if np.all(np.isfinite(mono)):
+        mult = np.linalg.eigvals(mono)
+    else:  # the slip ends tangentially to v = 0 (grazing): S_ss is unbounded
+        mult = np.full(n, np.nan + 0j)
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
     trivial = mult[int(np.argmin(np.abs(mult - 1.0)))]
     slip, stick = system.samples(u)
