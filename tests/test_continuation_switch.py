@@ -221,3 +221,38 @@ def test_stribeck_exponent_two_is_refused():
     )  # fmt: skip
     with pytest.raises(ParameterError, match="stribeck_exponent = 1"):
         continuation(model, "speed", 0.025, 0.03)
+
+
+def test_cli_on_the_coulomb_preset_fold_is_the_map_boundary(tmp_path, capsys):
+    """`creepgroan continuation` on a Coulomb preset (one-dof: the break-away state is
+    unique, so the branch's end is the stick-start I/II boundary of the map)."""
+    import xarray as xr
+
+    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
+    from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
+    from creepgroan.cli.main import main
+    from creepgroan.io.presets import resolve_model
+
+    sets = ["--set", "model.type=one-dof"]
+    out, png = tmp_path / "b.nc", tmp_path / "b.png"
+    argv = ["continuation", "idealized-brake-coulomb", *sets, "--pressure", "0.5:6"]
+    assert main([*argv, "--at", "speed=0.2", "--out", str(out), "--plot", str(png)]) == 0
+    lines = {ln.split(":")[0]: ln for ln in capsys.readouterr().out.splitlines() if ":" in ln}
+    assert {"hopf", "grazing", "fold"} <= set(lines)
+    assert "(I/II boundary)" in lines["fold"]
+    with xr.open_dataset(out) as ds:
+        fold = float(ds.attrs["fold"])
+        assert math.isnan(ds.attrs["hopf"]) and ds.attrs["grazing"] == pytest.approx(fold)
+        assert f"{fold:.6g}" in lines["fold"]
+        assert bool(ds["stable"].all())
+    assert png.stat().st_size > 10_000
+    model = resolve_model("idealized-brake-coulomb", ["model.type=one-dof"])
+    # plain simulations from stick, 0.1 % either side of the fold
+    assert find_stick_slip_cycle(model, speed=0.2, pressure=1.001 * fold).exists
+    assert not find_stick_slip_cycle(model, speed=0.2, pressure=0.999 * fold).exists
+    # the grid map's bisected boundary, within its bisection resolution
+    grid = MapGrid((0.2,), tuple(np.linspace(0.5, 6.0, 12)), "pressure")
+    opts = MapOptions()
+    ds = creep_groan_map(model, grid, opts, workers=1)
+    resolution = 0.5 / 2**opts.refine
+    assert abs(float(ds["boundary_12"].values[0]) - fold) <= resolution
