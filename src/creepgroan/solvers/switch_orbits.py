@@ -30,7 +30,7 @@ from creepgroan.models import LinearMechanics
 from creepgroan.solvers._switch_kernels import _expm_table
 from creepgroan.solvers.kernels import ensure_compiled
 
-__all__ = ["PhaseMatrices", "phase_matrices", "propagator"]
+__all__ = ["PhaseMatrices", "phase_matrices", "propagator", "propagators"]
 
 
 @dataclass(frozen=True)
@@ -113,8 +113,17 @@ def phase_matrices(mechanics: LinearMechanics, speed: float) -> PhaseMatrices:
 
 def propagator(matrix: np.ndarray, t: float) -> np.ndarray:
     """``expm(matrix t)`` by the switch method's compiled kernel (balanced, no LAPACK)."""
+    return propagators(matrix, t, 1, 1)[0]
+
+
+def propagators(matrix: np.ndarray, dt: float, first: int, count: int) -> np.ndarray:
+    """``expm(matrix dt j)`` for ``j = first .. first + count - 1`` (count, n, n).
+
+    Each by its own scaling and squaring (no propagator is a power of another).
+    """
     ensure_compiled(("switch",))
     balanced, (scale, _) = matrix_balance(np.asarray(matrix, float), permute=False, separate=True)
     return _expm_table(
-        np.ascontiguousarray(balanced), np.ascontiguousarray(scale, dtype=float), float(t), 1, 1
-    )[0]
+        np.ascontiguousarray(balanced), np.ascontiguousarray(scale, dtype=float), float(dt),
+        int(first), int(count),
+    )  # fmt: skip

@@ -45,7 +45,12 @@ from creepgroan.errors import ParameterError, SolverError
 from creepgroan.friction import FrictionLaw, Stribeck
 from creepgroan.models import LinearMechanics, Schedule
 from creepgroan.solvers.smooth import CompiledSystem
-from creepgroan.solvers.switch_orbits import PhaseMatrices, phase_matrices, propagator
+from creepgroan.solvers.switch_orbits import (
+    PhaseMatrices,
+    phase_matrices,
+    propagator,
+    propagators,
+)
 
 #: Samples per phase for the orbit's measures and the admissibility check.
 SAMPLES = 96
@@ -171,14 +176,15 @@ class SwitchSystem:
         """States along slip (``count`` samples, ends included) and along stick."""
         n = self.n
         x0, t1, t2 = u[:n], float(u[n]), float(u[n + 1])
-        s = np.linspace(0.0, 1.0, count)
         if self.nonlinear:
             fl = flow(self.smooth, x0, t1, self.tau, self.scale, False)
             _, slip = dense_states(fl, self.tau)
         else:
-            slip = np.array([self.slip(x0, t1 * q, False)[0] if q > 0 else x0 for q in s])
+            z0 = np.append(x0, 1.0)
+            table = propagators(self.slip_matrix, t1 / (count - 1), 0, count)
+            slip = (table @ z0)[:, :n]
         x1 = slip[-1]
-        stick = np.array([propagator(self.phases.stick_matrix, t2 * q) @ x1 for q in s])
+        stick = propagators(self.phases.stick_matrix, t2 / (count - 1), 0, count) @ x1
         return slip, stick
 
     def admissible(self, u: np.ndarray) -> bool:
