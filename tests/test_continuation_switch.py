@@ -256,3 +256,20 @@ def test_cli_on_the_coulomb_preset_fold_is_the_map_boundary(tmp_path, capsys):
     ds = creep_groan_map(model, grid, opts, workers=1)
     resolution = 0.5 / 2**opts.refine
     assert abs(float(ds["boundary_12"].values[0]) - fold) <= resolution
+
+
+def test_stribeck_branch_ends_where_the_stick_time_vanishes():
+    """Stribeck (alpha = 1): the stick-slip branch ends where the stick phase shrinks to
+    zero (the cycle only touches v = 0, a grazing); plain simulations from stick agree."""
+    from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
+    from creepgroan.friction import Stribeck
+
+    model = BrakeModel(
+        OneDof(Shaft(I_D, K_TH, 0.2, R)), Stribeck(MU_S, MU_D, 0.01, 1.0),
+        Operating(speed=0.21, normal_force=N0),
+    )  # fmt: skip
+    b = continuation(model, "speed", 0.2, 0.22)
+    graze = b.first("grazing")
+    assert 0.2 < graze < 0.22 and b.parameter.max() == pytest.approx(graze)
+    assert find_stick_slip_cycle(model, speed=0.999 * graze).exists
+    assert not find_stick_slip_cycle(model, speed=1.001 * graze).exists

@@ -36,6 +36,7 @@ class _Point:
     arclength: float
     orbit: StickSlipOrbit
     admissible: bool = True
+    vanishing: bool = False  # the stick time is 0: the end of the stick-slip branch
 
 
 @dataclass
@@ -242,8 +243,22 @@ def _continue(sh: SwitchShooter, start: _Point, direction: float, lo: float, hi:
     first = _Point(start.x, direction * start.tangent, 0.0, start.orbit)
     points = [first]
     ds = settings.step
+    n = sh.n
     while len(points) < settings.max_points // 2:
         prev = points[-1]
+        if prev.x[n + 1] + ds * prev.tangent[n + 1] < 0:
+            # the stick phase would vanish within this step: the end of the branch where
+            # the cycle only touches v = 0 (stick time 0), then it slips throughout
+            end = _stick_vanishes(sh, prev)
+            if end is not None and lo <= end.orbit.parameter <= hi:
+                end.admissible = False
+                end.vanishing = True
+                points.append(end)
+                break
+            ds *= 0.5
+            if ds < settings.min_step:
+                break
+            continue
         nxt = _step(sh, prev, ds)
         if nxt is None:
             ds *= 0.5
@@ -275,6 +290,26 @@ def _continue(sh: SwitchShooter, start: _Point, direction: float, lo: float, hi:
             break
         ds = min(settings.max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5)))
     return points
+
+
+def _stick_vanishes(sh: SwitchShooter, prev: _Point) -> _Point | None:
+    """The orbit of the branch with stick time 0 (Newton with ``t_2 = 0`` as the extra row)."""
+    n = sh.n
+    row = np.zeros(prev.x.size)
+    row[n + 1] = 1.0
+    frac = -prev.x[n + 1] / prev.tangent[n + 1]
+    x_pred = prev.x + frac * prev.tangent
+
+    def fun(x):
+        g, jac = sh.equations(x)
+        return np.append(g, x[n + 1]), np.vstack([jac, row])
+
+    sol = _newton(fun, x_pred, max_iter=10)
+    if sol is None:
+        return None
+    x, jac, _ = sol
+    return _Point(x, _tangent(jac[:-1], prev.tangent),
+                  prev.arclength + float(np.linalg.norm(x - prev.x)), sh.orbit(x))  # fmt: skip
 
 
 def _refine_fold(sh: SwitchShooter, left: _Point, right: _Point, rounds: int = 12) -> dict:
@@ -404,6 +439,12 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
     events: dict[str, list[dict]] = {"fold": [], "grazing": [], "period_doubling": [],
                                      "torus": []}  # fmt: skip
     for run in (fwd, bwd):
+        if run[-1].vanishing:
+            o = run[-1].orbit
+            events["grazing"].append({"parameter": o.parameter, "period": o.period,
+                                      "amplitude": o.amplitude})  # fmt: skip
+            run[-1].admissible = True  # a motion: it touches v = 0 once per period
+            continue
         ended = not run[-1].admissible
         folds = [
             k for k in range(len(run) - 1)

@@ -133,7 +133,7 @@ class SwitchSystem:
         """Equations and their Jacobian in the unknowns ``u = (x_0, t_1, t_2)``."""
         n, ph = self.n, self.phases
         x0, t1, t2 = u[:n], float(u[n]), float(u[n + 1])
-        if not (t1 > 0 and t2 > 0 and math.isfinite(t1) and math.isfinite(t2)):
+        if not (t1 > 0 and t2 >= 0 and math.isfinite(t1) and math.isfinite(t2)):
             raise SolverError("orbit", f"phase durations must stay positive, got {t1}, {t2}")
         x1, phi1, f1 = self.slip(x0, t1)
         x2, phi2, f2 = self.stick(x1, t2)
