@@ -16,6 +16,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "along --speed A:B [rad/s], --pressure A:B [bar], --normal-force A:B [N] or "
             "--param SECTION.KEY=A:B (SI), by shooting and pseudo-arclength continuation; "
             "print the Hopf, grazing and fold points, write the branch and draw it. "
+            "With a set-valued law (Coulomb, Stribeck: the switch method) the branch is the "
+            "one of stick-slip orbits, from a simulated cycle to its fold or grazing. "
             "With --boundary I/II or II/III, trace that boundary of the map over --speed A:B "
             "(--points speeds) instead."
         ),
