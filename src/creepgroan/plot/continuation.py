@@ -109,7 +109,7 @@ def plot_branch(branch, *, title: str | None = None, ax=None, inset: bool = True
     ax.set_ylabel("torsion amplitude, peak-to-peak [rad]")
     ax.set_ylim(bottom=0.0)
     ax.set_xlim(*_limits(branch))
-    if inset and np.isfinite(branch.first("fold")):
+    if inset and np.isfinite(branch.first("fold")) and np.isfinite(branch.hopf):
         _inset(ax, branch)
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
     ax.set_title(title or f"{branch.model_name}: periodic orbits ({branch.held()})")
