@@ -273,3 +273,23 @@ def test_stribeck_branch_ends_where_the_stick_time_vanishes():
     assert 0.2 < graze < 0.22 and b.parameter.max() == pytest.approx(graze)
     assert find_stick_slip_cycle(model, speed=0.999 * graze).exists
     assert not find_stick_slip_cycle(model, speed=1.001 * graze).exists
+
+
+def test_multiplier_crossings_on_synthetic_orbits():
+    """Detection of period doubling and torus from multipliers with a known crossing."""
+    from creepgroan.analysis.continuation.switch_family import _multiplier_crossings, _Point
+    from creepgroan.analysis.continuation.switch_orbit import StickSlipOrbit
+
+    def point(p, mults):
+        mu = np.array(mults, dtype=complex)
+        orbit = StickSlipOrbit(p, 1.0 + p, 0.5, 0.5, np.zeros(3), np.eye(3), mu, 1.0, 2 * p, 0.0)
+        return _Point(np.zeros(4), np.zeros(4), p, orbit)
+
+    events = {"period_doubling": [], "torus": []}
+    _multiplier_crossings([point(1.0, [1, -0.9, 0]), point(2.0, [1, -1.3, 0])], events)
+    assert [e["parameter"] for e in events["period_doubling"]] == [pytest.approx(1.25)]
+    events = {"period_doubling": [], "torus": []}
+    pair = lambda r: [1, r * np.exp(1j), r * np.exp(-1j), 0]  # noqa: E731
+    _multiplier_crossings([point(1.0, pair(0.8)), point(2.0, pair(1.2))], events)
+    assert [e["parameter"] for e in events["torus"]] == [pytest.approx(1.5)]
+    assert not events["period_doubling"]

@@ -14,6 +14,7 @@ the branch of the shooting equations folds, and its other half (the second root,
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -475,11 +476,41 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
     pts = [q for q in bwd[::-1] if q.admissible] + [q for q in fwd[1:] if q.admissible]
     if pts and pts[0].orbit.parameter > pts[-1].orbit.parameter:
         pts = pts[::-1]
+    _multiplier_crossings(pts, events)
     params = np.array([q.orbit.parameter for q in pts])
     for kind in events:
         for ev in events[kind]:
             ev["index"] = int(np.argmin(np.abs(params - ev["parameter"])))
     return pts, events, sh
+
+
+def _multiplier_crossings(pts: list[_Point], events: dict) -> None:
+    """Period doubling (a real multiplier through -1) and torus (a complex pair through the
+    unit circle) between consecutive orbits, interpolated linearly in ``|mu| - 1``."""
+    for a, b in itertools.pairwise(pts):
+        ma, mb = a.orbit.nontrivial, b.orbit.nontrivial
+        if not (np.all(np.isfinite(ma)) and np.all(np.isfinite(mb))):
+            continue
+        if a.orbit.unstable_count == b.orbit.unstable_count:
+            continue
+        ka = int(np.argmin(np.abs(np.abs(ma) - 1.0)))
+        kb = int(np.argmin(np.abs(np.abs(mb) - 1.0)))
+        fa, fb = abs(ma[ka]) - 1.0, abs(mb[kb]) - 1.0
+        if fa * fb >= 0:
+            continue
+        kind = None
+        if ma[ka].real < 0 and mb[kb].real < 0 and abs(ma[ka].imag) < 1e-9:
+            kind = "period_doubling"
+        elif abs(ma[ka].imag) > 1e-9 and abs(mb[kb].imag) > 1e-9:
+            kind = "torus"
+        if kind is None:
+            continue  # a real multiplier through +1: the fold, located from the tangent
+        w = fa / (fa - fb)
+        oa, ob = a.orbit, b.orbit
+        events[kind].append({
+            name: float(getattr(oa, name) + w * (getattr(ob, name) - getattr(oa, name)))
+            for name in ("parameter", "period", "amplitude")
+        })  # fmt: skip
 
 
 def switch_continuation(
