@@ -30,7 +30,8 @@ class Branch:
     unit : str
     parameter, period, amplitude, min_speed : ndarray (k,)
         Parameter value, period [s], peak-to-peak torsion angle [rad], least sliding
-        velocity over the orbit [m/s]; row 0 is the Hopf point (amplitude 0).
+        velocity over the orbit [m/s]; row 0 is the Hopf point (amplitude 0), except on a
+        branch of stick-slip orbits of a set-valued law (no Hopf point: ``hopf`` is NaN).
     stable : ndarray of bool (k,)
     multipliers : ndarray complex (k, n)
         Floquet multipliers by decreasing modulus.
