@@ -293,3 +293,13 @@ def test_multiplier_crossings_on_synthetic_orbits():
     _multiplier_crossings([point(1.0, pair(0.8)), point(2.0, pair(1.2))], events)
     assert [e["parameter"] for e in events["torus"]] == [pytest.approx(1.5)]
     assert not events["period_doubling"]
+
+
+def test_coulomb_fold_scales_with_the_speed_to_load_ratio(damped_branch):
+    """With Coulomb friction and a linear structure the motion depends on speed and load
+    only through their ratio (states scale with both), so the fold along the normal force
+    at speed W is N0 W / Omega_fold."""
+    b = continuation(one_dof_model(damping=D_TH), "normal_force", 1.0, 20.0, speed=OMEGA)
+    expected = N0 * OMEGA / damped_branch.first("fold")
+    assert b.first("fold") == pytest.approx(expected, rel=1e-6)
+    assert b._fold_is_boundary(b.events["fold"][0])
