@@ -91,8 +91,8 @@ class SwitchShooter:
         u, p = self.unpack(x)
         g, ju, rows, _ = self._scaled(self.system(p), u)
         dp = 1e-6 * max(abs(p), 1e-9)
-        gp, _, _ = self.system(p + dp).residual(u)
-        gm, _, _ = self.system(p - dp).residual(u)
+        gp, _, _ = self.system(p + dp).residual(u, jacobian=False)
+        gm, _, _ = self.system(p - dp).residual(u, jacobian=False)
         col = (gp - gm) / (2 * dp) / rows * self.p_ref
         return g, np.hstack([ju, col[:, None]])
 
@@ -116,7 +116,7 @@ def switch_system(family: Family, p: float, rtol: float = 1e-9) -> SwitchSystem:
     return SwitchSystem(model.structure.mechanics(), model.friction, w, force, rtol)
 
 
-def simulated_guess(sysm: SwitchSystem, max_windows: int = 60, tol: float = 1e-9):
+def simulated_guess(sysm: SwitchSystem, max_windows: int = 30, tol: float = 1e-6):
     """``u = (x_0, t_1, t_2)`` of the stick-slip cycle reached from the stick start, or None.
 
     The switch method runs from the contact sticking at 90 % of the break-away force
@@ -131,12 +131,15 @@ def simulated_guess(sysm: SwitchSystem, max_windows: int = 60, tol: float = 1e-9
     x[m] = sysm.speed
     x = x - ph.velocity_output * (ph.velocity(x) / (ph.velocity_output @ ph.velocity_output))
     lam = np.linalg.eigvals(ph.a)
-    t_n = 2 * math.pi / max(float(np.max(np.abs(lam))), 1e-12)
+    omega = np.abs(lam.imag[np.abs(lam.imag) > 0])
+    t_slow = 2 * math.pi / (omega.min() if omega.size else max(float(np.max(np.abs(lam))), 1e-12))
     rate = abs(float(ph.stick_force_row @ ph.stick_rate(x)))
-    t_load = 0.1 * sysm.break_force / rate if rate > 0 else 10 * t_n
-    # the slowest decay of the slip phase: a window sees its transient out
-    decay = min((-lam.real[lam.real < 0]).min(initial=np.inf), 1e12)
-    window = 4.0 * t_n + 30.0 * t_load + (3.0 / decay if math.isfinite(decay) else 0.0)
+    mu_d = float(sysm.law.kinetic_coefficient(1e6))
+    gap = 2.0 * max(sysm.mu_hold - mu_d, 0.05 * sysm.mu_hold) * sysm.normal_force
+    t_stick = gap / rate if rate > 0 else t_slow
+    # a few cycles per window (slowest oscillation plus about the stick time), the
+    # returns checked after each window
+    window = 4.0 * t_slow + 3.0 * t_stick
     t, stick = 0.0, True
     breaks: list[tuple[float, np.ndarray]] = []
     sticks: list[float] = []

@@ -129,15 +129,21 @@ class SwitchSystem:
 
     # ---- the shooting equations ------------------------------------------------------------
 
-    def residual(self, u: np.ndarray):
-        """Equations and their Jacobian in the unknowns ``u = (x_0, t_1, t_2)``."""
+    def residual(self, u: np.ndarray, jacobian: bool = True):
+        """Equations and their Jacobian in the unknowns ``u = (x_0, t_1, t_2)``.
+
+        ``jacobian=False``: the equations only (``jac`` is None), without the variational
+        equations of a Stribeck slip.
+        """
         n, ph = self.n, self.phases
         x0, t1, t2 = u[:n], float(u[n]), float(u[n + 1])
         if not (t1 > 0 and t2 >= 0 and math.isfinite(t1) and math.isfinite(t2)):
             raise SolverError("orbit", f"phase durations must stay positive, got {t1}, {t2}")
-        x1, phi1, f1 = self.slip(x0, t1)
+        x1, phi1, f1 = self.slip(x0, t1, jacobian or not self.nonlinear)
         x2, phi2, f2 = self.stick(x1, t2)
         g = np.concatenate([[ph.stick_force(x0) - self.break_force, ph.velocity(x1)], x2 - x0])
+        if not jacobian:
+            return g, None, (x1, phi1, phi2)
         jac = np.zeros((n + 2, n + 2))
         jac[0, :n] = ph.stick_force_row
         jac[1, :n] = ph.velocity_output @ phi1
@@ -174,6 +180,15 @@ class SwitchSystem:
 
     def samples(self, u: np.ndarray, count: int = SAMPLES):
         """States along slip (``count`` samples, ends included) and along stick."""
+        key = (u.tobytes(), count, None if self.tau is None else self.tau.tobytes())
+        cached = getattr(self, "_samples", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        out = self._sample(u, count)
+        self._samples = (key, out)
+        return out
+
+    def _sample(self, u: np.ndarray, count: int):
         n = self.n
         x0, t1, t2 = u[:n], float(u[n]), float(u[n + 1])
         if self.nonlinear:
