@@ -9,6 +9,8 @@
 * :mod:`.result`: :class:`Branch` (``summary()``, ``to_dataset()``, ``plot()``);
 * :mod:`.api`: :func:`continuation`, the library face of ``creepgroan continuation``;
 * :mod:`.twoparam`: the I/II (fold) and II/III (Hopf) boundary curves over the speed.
+* :mod:`.switch_orbit`, :mod:`.switch_family`: stick-slip orbits of the set-valued laws
+  (Coulomb, Stribeck) through their events, saltation matrices, their branch and its fold.
 """
 
 from creepgroan.analysis.continuation.api import continuation
