@@ -157,16 +157,30 @@ def test_dataset_and_summary(branch):
 
 
 def test_boundary_curves_are_the_hopf_roots_and_the_bisected_cycle_boundary(one_dof):
+    # both curves by pseudo-arclength continuation of their extended systems over
+    # (speed, pressure); each ends exactly on the upper speed
     speeds = (0.15, 0.3)
-    i_ii = boundary_curve(one_dof, "I/II", *speeds, points=2)
-    ii_iii = boundary_curve(one_dof, "II/III", *speeds, points=2)
+    i_ii = boundary_curve(one_dof, "I/II", *speeds, points=3)
+    ii_iii = boundary_curve(one_dof, "II/III", *speeds, points=3)
     area = BAR * one_dof.pressure_area
+    assert ii_iii.speed.size >= 3 and i_ii.speed.size >= 3
+    for curve in (i_ii, ii_iii):
+        assert curve.speed[0] == pytest.approx(0.15, rel=1e-12)
+        assert curve.speed[-1] == pytest.approx(0.3, rel=1e-9)
+        assert np.all(np.diff(curve.speed) <= 0.075 * (1 + 1e-9))
     for w, p23 in zip(ii_iii.speed, ii_iii.load, strict=True):
         assert abs(p23 * area / critical_normal_force(one_dof, w) - 1) < 1e-9
     p12 = i_ii.load[-1]
     bisected = cycle_boundary(one_dof, (0.97 * p12, 1.03 * p12), speed=0.3, rel_tol=1e-3)
     assert abs(p12 / bisected - 1) < 5e-3
-    assert np.all(i_ii.load < ii_iii.load)  # region II lies between them
+    # an interior point of the I/II curve is the fold of the one-parameter branch there
+    k = i_ii.speed.size // 2
+    w = float(i_ii.speed[k])
+    settings = ContinuationSettings(stop_at_fold=True)
+    b = continuation(one_dof, "pressure", 0.7 * i_ii.load[k], 1.3 * i_ii.hopf[k], speed=w,
+                     settings=settings)  # fmt: skip
+    assert abs(b.first("fold") / i_ii.load[k] - 1) < 1e-4
+    assert np.all(i_ii.load < i_ii.hopf)  # region II lies between them
     ds = i_ii.to_dataset()
     assert ds.boundary_12.attrs["units"] == "bar" and ds.attrs["method"] == "continuation"
 
@@ -209,3 +223,91 @@ def test_a_model_file_key_as_the_parameter(one_dof):
     # less damping than at the Hopf point: steady sliding is unstable, the cycle born
     # there is unstable and lives on the stable (more damped) side
     assert np.all(b.parameter[1:] > b.hopf) and not b.stable[1:].any()
+
+
+# --- the test functions of period doubling and torus on multipliers with a known crossing ---
+
+
+class _Mechanics:
+    radius = 0.1
+
+
+class _System:
+    mechanics = _Mechanics()
+
+    def speed(self, t):
+        return 1.0
+
+
+class _Shooter:
+    n = 4
+
+    def system(self, p):
+        return _System()
+
+
+def _synthetic_branch(multipliers_of, s_values):
+    """Points along the arclength ``s`` with the multipliers ``multipliers_of(s)`` (plus
+    the trivial one) and parameter ``p = 1 + s``: no fold, no grazing."""
+    from creepgroan.analysis.continuation.driver import Point
+    from creepgroan.analysis.continuation.orbit import Orbit
+
+    points = []
+    for s in s_values:
+        mu = np.concatenate([[1.0], multipliers_of(s)]).astype(complex)
+        mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+        orbit = Orbit(
+            parameter=1.0 + s, period=0.03 + 0.01 * s, state=np.zeros(4), tau=np.linspace(0, 1, 3),
+            monodromy=np.eye(4), multipliers=mu, trivial=1.0 + 0j, amplitude=0.1 * (1 + s),
+            min_speed=0.05, error=0.0,
+        )  # fmt: skip
+        tangent = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        points.append(Point(np.zeros(6), tangent, float(s), orbit))
+    return points
+
+
+def _events(multipliers_of):
+    from creepgroan.analysis.continuation.events import locate_events
+
+    points = _synthetic_branch(multipliers_of, np.linspace(0.0, 1.0, 9))
+    return locate_events(_Shooter(), points, ContinuationSettings())
+
+
+def test_period_doubling_where_a_real_multiplier_crosses_minus_one():
+    # mu(s) = -(0.73 + 0.6 s) crosses -1 at s = 0.45 (p = 1.45), linearly: located exactly
+    ev = _events(lambda s: np.array([-(0.73 + 0.6 * s), 0.3, 0.01 * s]))
+    assert [len(ev[k]) for k in ("period_doubling", "torus", "fold", "grazing")] == [1, 0, 0, 0]
+    pd = ev["period_doubling"][0]
+    assert abs(pd["parameter"] - 1.45) < 1e-12
+    assert abs(pd["period"] - 0.0345) < 1e-12  # interpolated with the test function
+    # nonlinear crossing (mu = -exp(s - 0.4) at s = 0.4): within the interpolation error
+    ev = _events(lambda s: np.array([-np.exp(s - 0.4), 0.5, -0.2]))
+    assert len(ev["period_doubling"]) == 1
+    assert abs(ev["period_doubling"][0]["parameter"] - 1.4) < 2e-3
+
+
+def test_torus_where_a_complex_pair_crosses_the_unit_circle():
+    # r(s) e^(+-i 1.1), r = 0.8 + 0.5 s: crosses |mu| = 1 at s = 0.4
+    def pair(s, r0=0.8, theta=1.1):
+        r = r0 + 0.5 * s
+        return np.array([r * np.exp(1j * theta), r * np.exp(-1j * theta), 0.2])
+
+    ev = _events(pair)
+    assert [len(ev[k]) for k in ("torus", "period_doubling", "fold")] == [1, 0, 0]
+    assert abs(ev["torus"][0]["parameter"] - 1.4) < 1e-12
+    # and back out of the unit circle along the branch: the reverse crossing is found too
+    ev = _events(lambda s: pair(1.0 - s))
+    assert len(ev["torus"]) == 1 and abs(ev["torus"][0]["parameter"] - 1.6) < 1e-12
+
+
+def test_no_false_period_doubling_or_torus():
+    # a real multiplier through +1 (a fold or a branch point, not a flip), a complex pair
+    # inside the circle, a negative multiplier inside it, a complex pair through -1's
+    # neighbourhood without leaving the circle: none is a period doubling or a torus
+    cases = [
+        lambda s: np.array([0.6 + 0.8 * s, 0.2, -0.5]),
+        lambda s: np.array([0.9 * np.exp(1j * (2.5 + s)), 0.9 * np.exp(-1j * (2.5 + s)), -0.9]),
+    ]
+    for case in cases:
+        ev = _events(case)
+        assert not ev["period_doubling"] and not ev["torus"]

@@ -109,8 +109,11 @@ def flow_kernel(
         States at the stages (``tau_k + c_i dtau_k``).
     sens_out : ndarray (n, n + 2)
         ``[dy(1)/dy0 | dy(1)/dT | dy(1)/dp]``.
-    err_out : ndarray (M,)
-        Scaled error estimate of each interval.
+    err_out : ndarray (M,) or (2 M,)
+        Scaled error estimate of each interval; with ``2 M`` entries (and
+        ``sensitivities``), entries ``M + k`` get the same estimate for the variational
+        equation (the monodromy columns, in the scaled states, relative to the larger of
+        one and the column's size).
 
     Returns
     -------
@@ -137,6 +140,9 @@ def flow_kernel(
     f0 = np.empty(n)
     j0 = np.empty((n, n))
     emat = np.empty((n, n))
+    # with 2 M entries, the second half of err_out gets the variational equation's estimate
+    sens_err = err_out.shape[0] == 2 * m_int
+    svec = np.empty((n, n))
     epiv = np.empty(n, dtype=np.int64)
     evec = np.empty((n, 1))
     for j in range(n):
@@ -269,26 +275,53 @@ def flow_kernel(
             if not lu_factor(mat, piv):
                 return k + 1
             _lu_solve(mat, piv, rhs_s)
+        # embedded error estimate, filtered through (mu/h I - J(y_n))^-1
+        jacobian(0.0, y, sf, si, j0)
+        if sensitivities and sens_err:
+            # the same estimate for the variational equation dS/dt = J S (monodromy columns)
+            for c in range(n):
+                for a in range(n):
+                    acc = 0.0
+                    for b in range(n):
+                        acc += j0[a, b] * sens[b, c]
+                    svec[a, c] = acc + (
+                        rhs_s[a, c] * ERR_E[0] + rhs_s[n + a, c] * ERR_E[1]
+                        + rhs_s[2 * n + a, c] * ERR_E[2]
+                    ) / h  # fmt: skip
+        if sensitivities:
             for a in range(n):
                 for c in range(ncol):
                     sens[a, c] += rhs_s[2 * n + a, c]
-        # embedded error estimate, filtered through (mu/h I - J(y_n))^-1
-        jacobian(0.0, y, sf, si, j0)
         for a in range(n):
             for b in range(n):
                 emat[a, b] = -j0[a, b]
             emat[a, a] += ERR_MU / h
             evec[a, 0] = f0[a] + (z[0, a] * ERR_E[0] + z[1, a] * ERR_E[1] + z[2, a] * ERR_E[2]) / h
         enorm = 0.0
+        snorm = 0.0
         if lu_factor(emat, epiv):
             _lu_solve(emat, epiv, evec)
             for a in range(n):
                 q2 = evec[a, 0] / scale[a]
                 enorm += q2 * q2
             enorm = math.sqrt(enorm / n)
+            if sensitivities and sens_err:
+                _lu_solve(emat, epiv, svec)
+                for c in range(n):
+                    col = 0.0
+                    size = 0.0
+                    for a in range(n):
+                        q2 = svec[a, c] * scale[c] / scale[a]
+                        col += q2 * q2
+                        q3 = sens[a, c] * scale[c] / scale[a]
+                        size += q3 * q3
+                    snorm = max(snorm, math.sqrt(col / n) / max(1.0, math.sqrt(size / n)))
         else:
             enorm = np.inf
+            snorm = np.inf
         err_out[k] = enorm
+        if sens_err:
+            err_out[m_int + k] = snorm
         for i in range(3):
             for a in range(n):
                 stages_out[k, i, a] = y[a] + z[i, a]

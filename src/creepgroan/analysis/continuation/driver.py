@@ -31,6 +31,7 @@ from creepgroan.analysis.continuation.orbit import (
     flow,
     make_orbit,
     needs_adapting,
+    too_coarse,
 )
 from creepgroan.errors import ParameterError, SolverError
 
@@ -158,7 +159,7 @@ def _newton(fun, x0: np.ndarray, max_iter: int = 10, tol: float = 1e-10):
         x = x + dx
         step = float(np.max(np.abs(dx)))
         if step < tol:
-            g, jac, extra = fun(x)
+            # the Jacobian of this last evaluation is the one at the solution to ``tol``
             return x, jac, extra, it
         if last is not None and step > 2.0 * last and it > 2:
             return None
@@ -303,17 +304,27 @@ def _start_equations(sh: Shooter, x0: np.ndarray, q_re: np.ndarray, amp: float):
 
 
 def _solve_adapting(sh: Shooter, fun, x0, max_adapt: int = 8):
-    """Newton on ``fun``, then refine the mesh and solve again until it meets ``rtol``."""
+    """Newton on ``fun``, then refine the mesh and solve again until it meets ``rtol``.
+
+    A mesh that is only needlessly fine somewhere, or too coarse by less than
+    ``MESH_SLACK``, keeps the solution; it is adapted for the next orbit.
+    """
     x = x0
     for _ in range(max_adapt):
         sol = _newton(fun, x)
         if sol is None:
             return None
         x, _, (fl, sysc, pjac), _ = sol
-        if not needs_adapting(sh.tau, fl, sh.rtol):
-            return x, pjac, fl, sysc
+        if not too_coarse(sh.tau, fl, MESH_SLACK * sh.rtol):
+            break
+        sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
+    if needs_adapting(sh.tau, fl, sh.rtol):
         sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
     return x, pjac, fl, sysc
+
+
+#: An orbit is accepted on a mesh whose largest error estimate is below this many ``rtol``.
+MESH_SLACK = 4.0
 
 
 def continue_orbits(
@@ -352,7 +363,7 @@ def continue_orbits(
     eps = 1e-3 * settings.step
     if amplitude(x + eps * t) < amplitude(x - eps * t):
         t = -t
-    points = [Point(x, t, 0.0, make_orbit(p, period, y0, sh.tau, fl, sysc))]
+    points = [Point(x, t, 0.0, make_orbit(p, period, y0, fl.tau, fl, sysc))]
     ds = settings.step
     s = 0.0
     while len(points) < settings.max_points:
@@ -367,7 +378,7 @@ def continue_orbits(
         y0, period, p = sh.unpack(x)
         t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
         s += ds
-        orbit = make_orbit(p, period, y0, sh.tau, fl, sysc)
+        orbit = make_orbit(p, period, y0, fl.tau, fl, sysc)
         points.append(Point(x, t, s, orbit))
         if progress is not None:
             progress(len(points), settings.max_points)
@@ -379,7 +390,7 @@ def continue_orbits(
                 y0, period, p = sh.unpack(x)
                 t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
                 s = prev.arclength + float(np.linalg.norm(x - prev.x))
-                points.append(Point(x, t, s, make_orbit(p, period, y0, sh.tau, fl, sysc)))
+                points.append(Point(x, t, s, make_orbit(p, period, y0, fl.tau, fl, sysc)))
             break
         if period > settings.max_period_ratio * sh.period_ref:
             break
@@ -418,7 +429,7 @@ def _refine_fold(sh: Shooter, points: list[Point], ev: dict, settings, rounds: i
         x, pjac, fl, sysc, _ = nxt
         y0, period, p = sh.unpack(x)
         t = _tangent(np.vstack([pjac, sh.phase_row(x)]), left.tangent)
-        pt = Point(x, t, left.arclength + ds, make_orbit(p, period, y0, sh.tau, fl, sysc))
+        pt = Point(x, t, left.arclength + ds, make_orbit(p, period, y0, fl.tau, fl, sysc))
         found.append(pt)
         if np.sign(t[n + 1]) == sign:
             left = pt
@@ -458,7 +469,10 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
         x, _, (fl, sysc, pjac), iters = sol
         if at is None and float(np.linalg.norm(x - x_pred)) > 0.5 * ds:
             return None  # the corrector ran off to another part of the branch
-        if needs_adapting(sh.tau, fl, sh.rtol):
+        if not too_coarse(sh.tau, fl, MESH_SLACK * sh.rtol):
+            if needs_adapting(sh.tau, fl, sh.rtol):
+                sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)  # for the next orbit
+        else:
             sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
             sol = _solve_adapting(sh, fun, x)
             if sol is None:

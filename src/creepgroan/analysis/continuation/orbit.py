@@ -35,6 +35,7 @@ class Flow:
     sensitivity: np.ndarray | None
     errors: np.ndarray
     kinks: np.ndarray
+    tau: np.ndarray
 
 
 def flow(
@@ -56,7 +57,7 @@ def flow(
     shifted = system if shifted is None else shifted
     if not np.array_equal(shifted.packed[1], system.packed[1]):
         raise SolverError("orbit", "the shifted system has another layout")
-    err = np.empty(m)
+    err = np.empty(2 * m if sensitivities else m)
     status = flow_kernel(
         *system.packed, y0, float(period), tau, np.ascontiguousarray(scale, dtype=float),
         bool(sensitivities), shifted.packed[0], float(dp), nodes, stages, sens, err,
@@ -69,7 +70,17 @@ def flow(
     v_st = sliding_velocities(system, stages.reshape(3 * m, n)).reshape(m, 3)
     allv = np.concatenate([v_nodes[:-1, None], v_st], axis=1)
     kinks = (allv.min(axis=1) < 0) & (allv.max(axis=1) > 0)
-    return Flow(nodes[-1].copy(), nodes, stages, sens if sensitivities else None, err, kinks)
+    errors = err[:m]
+    if sensitivities:
+        # the monodromy matrix to SENSITIVITY_RATIO times the states' tolerance
+        errors = np.maximum(errors, err[m:] / SENSITIVITY_RATIO)
+    return Flow(
+        nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau
+    )
+
+
+#: Tolerance of the variational equation's local error estimate over the states' one.
+SENSITIVITY_RATIO = 1e4
 
 
 #: Longest interval (in t/T) allowed where the sliding velocity changes sign.
@@ -112,6 +123,15 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
             k += 1
     out[-1] = 1.0
     return np.asarray(out)
+
+
+def too_coarse(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
+    """Whether some interval's error exceeds ``rtol`` (or a sign change of the sliding
+    velocity lies in a long interval)."""
+    errors = fl.errors
+    if not np.all(np.isfinite(errors)) or errors.max() > rtol:
+        return True
+    return bool(np.any(fl.kinks & (np.diff(tau) > KINK_WIDTH)))
 
 
 def needs_adapting(tau: np.ndarray, fl: Flow, rtol: float) -> bool:

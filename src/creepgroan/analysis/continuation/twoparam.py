@@ -1,37 +1,52 @@
-"""The I/II and II/III boundary curves over speed x load, traced point by point from branches.
+"""The I/II and II/III boundary curves over speed x load by pseudo-arclength continuation.
 
-At each speed of the curve:
+Both curves are continued in the plane of the motor speed ``w`` and the load ``L``
+(pressure or normal force) as solutions of extended systems, so that a curve may turn
+back in either parameter:
 
-* II/III (Hopf): the load where the largest real part of the eigenvalues of steady
-  sliding crosses zero, bracketed around the previous speed's value (the first one
-  from a scan of the load range) and found by Brent's method;
-* I/II (fold): the branch of periodic orbits from that Hopf point, continued in the
-  load until its first fold (the saddle-node of cycles where the unstable cycle meets
-  the stable stick-slip cycle), the fold located on the parabola through the orbits
-  around it.
+* II/III (Hopf): steady sliding is explicit (thesis Eq. 3.44, 5.25); the defining
+  function is the real part of the critical eigenvalue of its Jacobian over the
+  imaginary part, ``h(w, L) = Re(lambda) / Im(lambda) = 0``, the eigenvalue followed
+  by continuity from one point to the next.
+* I/II (fold of periodic orbits): the unknowns are the orbit's initial state, its
+  period, ``L`` and ``w``; the equations are the periodicity of the shooting problem
+  (:mod:`creepgroan.analysis.continuation.driver`), its phase condition, and the fold
+  condition ``G = 0`` of the bordered system
 
-So each point of the I/II curve is a fold of the one-parameter continuation, not a
-bisection of simulations, and the curves need no grid. They are traced speed by speed
-(a natural-parameter continuation of the two special points); a pseudo-arclength
-continuation of the fold itself in both parameters is not done, so a curve that turns
-back in speed is followed only as far as it is a function of the speed.
+      [ A    b ] [ v ]   [ 0 ]
+      [ c^T  0 ] [ G ] = [ 1 ],
+
+  ``A`` the Jacobian of periodicity and phase in the state and the period (singular at
+  a fold of the branch along ``L``), ``b`` and ``c`` its left and right singular
+  vectors at the previous point (Govaerts, *Numerical Methods for Bifurcations of
+  Dynamical Equilibria*, SIAM 2000, ch. 3). The periodicity's derivatives are the
+  exact ones of the discrete flow (the speed's: a difference quotient); ``G``'s
+  gradient is a difference quotient at each step's predicted point, kept through its
+  corrector (a chord iteration).
+
+Each step predicts along the curve's unit tangent and corrects with the arclength
+condition (Keller); the step advances the speed by at most the requested spacing and
+is halved after a failed correction. The first point, at the lower speed, is the
+eigenvalue root (II/III) or the fold of the one-parameter branch from the Hopf point
+corrected onto the extended system (I/II).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
 
 from creepgroan.analysis.continuation.driver import (
+    MESH_SLACK,
     ContinuationSettings,
     continue_orbits,
-    hopf_mode,
     hopf_parameter,
 )
 from creepgroan.analysis.continuation.family import OPERATING_UNITS, Family
+from creepgroan.analysis.continuation.orbit import adapt_mesh, flow, needs_adapting, too_coarse
 from creepgroan.errors import ParameterError, SolverError
 from creepgroan.models import BrakeModel
 
@@ -112,6 +127,295 @@ def _load_range(model: BrakeModel, kind: str) -> tuple[float, float]:
     return (0.01, 200.0) if kind == "pressure" else (1.0, 1e5)
 
 
+@dataclass
+class _Plane:
+    """The brake systems over (speed, load), cached."""
+
+    model: BrakeModel
+    kind: str
+    _families: dict = field(default_factory=dict)
+    _systems: dict = field(default_factory=dict)
+
+    def family(self, w: float) -> Family:
+        fam = self._families.get(float(w))
+        if fam is None:
+            if len(self._families) > 64:
+                self._families.clear()
+            fam = self._families[float(w)] = Family.of(self.model, self.kind, speed=float(w))
+        return fam
+
+    def system(self, w: float, load: float):
+        key = (float(w), float(load))
+        sysc = self._systems.get(key)
+        if sysc is None:
+            if len(self._systems) > 64:
+                self._systems.clear()
+            sysc = self._systems[key] = self.family(w).system(load)
+        return sysc
+
+
+def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw, max_points):
+    """Pseudo-arclength continuation of a curve through ``start`` (scaled unknowns).
+
+    ``solve(x_pred, row, target, x_prev)`` corrects a predicted point with the extra
+    equation ``row . x = target`` and returns ``(x, tangent, data)`` or None;
+    ``x[w_index]`` is the speed (scaled). The curve runs while the speed lies in
+    ``[speed_lo, speed_hi]`` (scaled) and ends exactly on the bound it crosses.
+    """
+    x, t, data = start
+    out = [(x, data)]
+    ds = max_dw / max(abs(t[w_index]), 1e-3)
+    ds = min(ds, 4 * max_dw)
+    failures = 0
+    while len(out) < max_points and failures < 8:
+        x_pred = x + ds * t
+        sol = solve(x_pred, t, float(t @ x_pred), x)
+        if sol is None or float(np.linalg.norm(sol[0] - x_pred)) > 0.5 * ds:
+            ds *= 0.5
+            failures += 1
+            continue
+        failures = 0
+        x_new, t_new, data_new = sol
+        if t_new @ t < 0:
+            t_new = -t_new
+        w_new = x_new[w_index]
+        if not speed_lo <= w_new <= speed_hi:
+            bound = speed_hi if w_new > speed_hi else speed_lo
+            frac = (bound - x[w_index]) / (w_new - x[w_index])
+            row = np.zeros_like(x)
+            row[w_index] = 1.0
+            end = solve(x + frac * (x_new - x), row, bound, x)
+            if end is not None:
+                out.append((end[0], end[2]))
+            break
+        x, t = x_new, t_new
+        out.append((x, data_new))
+        # at most max_dw in speed per step, at most 4 max_dw along the curve
+        ds = min(1.5 * ds, max_dw / max(abs(t[w_index]), 1e-3), 4 * max_dw)
+    return out
+
+
+def _hopf_measure(plane: _Plane, w: float, load: float, near: complex | None):
+    """The critical eigenvalue of steady sliding (the one nearest ``near``)."""
+    lam = np.linalg.eigvals(plane.family(w).jacobian_at_equilibrium(load))
+    lam = lam[lam.imag > 0]
+    if lam.size == 0:
+        raise SolverError("continuation", f"no oscillating mode at speed {w:g} rad/s")
+    k = int(np.argmax(lam.real)) if near is None else int(np.argmin(np.abs(lam - near)))
+    return complex(lam[k])
+
+
+def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: float,
+               max_points: int = 400):  # fmt: skip
+    """The II/III curve from the Hopf point ``(w0, load0)`` to ``speed_hi`` [rad/s]."""
+    ref = np.array([w0, load0])
+    lam0 = _hopf_measure(plane, w0, load0, None)
+    state = {"near": lam0}
+
+    def h(u):
+        lam = _hopf_measure(plane, u[0] * ref[0], u[1] * ref[1], state["near"])
+        return lam.real / lam.imag, lam
+
+    def grad(u):
+        g = np.empty(2)
+        for j in range(2):
+            e = np.zeros(2)
+            e[j] = 1e-6
+            g[j] = (h(u + e)[0] - h(u - e)[0]) / 2e-6
+        return g
+
+    def solve(u_pred, row, target, u_prev):
+        u = u_pred.copy()
+        for _ in range(12):
+            val, lam = h(u)
+            g = grad(u)
+            jac = np.vstack([g, row])
+            try:
+                du = np.linalg.solve(jac, -np.array([val, row @ u - target]))
+            except np.linalg.LinAlgError:
+                return None
+            u = u + du
+            if not np.all(np.isfinite(u)) or u[1] <= 0 or u[0] <= 0:
+                return None
+            if np.max(np.abs(du)) < 1e-13:
+                val, lam = h(u)
+                state["near"] = lam
+                g = grad(u)
+                t = np.array([-g[1], g[0]]) / np.linalg.norm(g)
+                return u, t, lam
+        return None
+
+    g0 = grad(np.ones(2))
+    t0 = np.array([-g0[1], g0[0]]) / np.linalg.norm(g0)
+    if t0[0] < 0:
+        t0 = -t0
+    pts = _arclength_curve(
+        (np.ones(2), t0, lam0), t0, solve, 0, 1.0 - 1e-12, speed_hi / w0, max_dw / w0,
+        max_points,
+    )  # fmt: skip
+    speed = np.array([u[0] * w0 for u, _ in pts])
+    load = np.array([u[1] * load0 for u, _ in pts])
+    period = np.array([2 * math.pi / abs(lam.imag) for _, lam in pts])
+    return speed, load, period
+
+
+class _FoldSystem:
+    """Periodicity, phase and the bordered fold condition over (state, period, load, speed)."""
+
+    def __init__(self, plane: _Plane, sh, w_ref: float):
+        self.plane, self.sh, self.w_ref = plane, sh, w_ref
+        self.n = sh.n
+
+    def unpack(self, x):
+        n = self.n
+        return (x[:n] * self.sh.scale, x[n] * self.sh.period_ref, x[n + 1] * self.sh.p_ref,
+                x[n + 2] * self.w_ref)  # fmt: skip
+
+    def periodicity(self, x):
+        """``g`` (n) and its Jacobian (n, n + 3), the flow."""
+        sh, n = self.sh, self.n
+        y0, period, load, w = self.unpack(x)
+        sysc = self.plane.system(w, load)
+        dl = 1e-7 * max(abs(load), 1e-12)
+        fl = flow(sysc, y0, period, sh.tau, sh.scale, shifted=self.plane.system(w, load + dl),
+                  dp=dl)  # fmt: skip
+        dw = 1e-7 * w
+        up = flow(self.plane.system(w + dw, load), y0, period, sh.tau, sh.scale, False).end
+        s = sh.scale
+        g = (fl.end - y0) / s
+        jac = np.empty((n, n + 3))
+        jac[:, :n] = fl.sensitivity[:, :n] * (s[None, :] / s[:, None]) - np.eye(n)
+        jac[:, n] = fl.sensitivity[:, n] * sh.period_ref / s
+        jac[:, n + 1] = fl.sensitivity[:, n + 1] * sh.p_ref / s
+        jac[:, n + 2] = (up - fl.end) / dw * self.w_ref / s
+        return g, jac, fl, sysc
+
+    def fold_matrix(self, jac, phase):
+        """``A``: periodicity and phase over the scaled state and period."""
+        n = self.n
+        return np.vstack([jac[:, : n + 1], phase[None, : n + 1]])
+
+    @staticmethod
+    def bordering(a):
+        u, _, vt = np.linalg.svd(a)
+        return u[:, -1], vt[-1]
+
+    @staticmethod
+    def fold_value(a, b, c) -> float:
+        m = a.shape[0]
+        big = np.zeros((m + 1, m + 1))
+        big[:m, :m] = a
+        big[:m, m] = b
+        big[m, :m] = c
+        rhs = np.zeros(m + 1)
+        rhs[m] = 1.0
+        return float(np.linalg.solve(big, rhs)[m])
+
+    def fold_gradient(self, x, phase, b, c, h=1e-6):
+        out = np.empty(x.size)
+        for j in range(x.size):
+            xp, xm = x.copy(), x.copy()
+            xp[j] += h
+            xm[j] -= h
+            gp = self.fold_value(self.fold_matrix(self.periodicity(xp)[1], phase), b, c)
+            gm = self.fold_value(self.fold_matrix(self.periodicity(xm)[1], phase), b, c)
+            out[j] = (gp - gm) / (2 * h)
+        return out
+
+    def phase_row(self, x):
+        y0, _, load, w = self.unpack(x)
+        f = self.plane.system(w, load).rhs(0.0, y0) / self.sh.scale
+        row = np.zeros(x.size)
+        row[: self.n] = f / np.linalg.norm(f)
+        return row
+
+    def solve(self, x_pred, row, target, x_prev, b, c, max_iter: int = 14):
+        """Newton (chord on the fold row) from ``x_pred``; None where it fails."""
+        phase = self.phase_row(x_prev)
+        try:
+            for _ in range(3):  # mesh refinements
+                grad_g = self.fold_gradient(x_pred, phase, b, c)
+                x = x_pred.copy()
+                done = False
+                for _ in range(max_iter):
+                    g, jac, fl, _ = self.periodicity(x)
+                    a = self.fold_matrix(jac, phase)
+                    fval = self.fold_value(a, b, c)
+                    res = np.concatenate([g, [phase @ (x - x_prev), fval, row @ x - target]])
+                    big = np.vstack([jac, phase, grad_g, row])
+                    dx = np.linalg.solve(big, -res)
+                    x = x + dx
+                    if not np.all(np.isfinite(x)):
+                        return None
+                    if np.max(np.abs(dx)) < 1e-10:
+                        done = True
+                        break
+                if not done:
+                    return None
+                if not too_coarse(self.sh.tau, fl, MESH_SLACK * self.sh.rtol):
+                    break
+                self.sh.tau = adapt_mesh(self.sh.tau, fl, self.sh.rtol)
+                x_pred = x
+            if needs_adapting(self.sh.tau, fl, self.sh.rtol):
+                self.sh.tau = adapt_mesh(self.sh.tau, fl, self.sh.rtol)
+        except (SolverError, ParameterError, np.linalg.LinAlgError):
+            return None
+        jac_t = np.vstack([jac, phase, grad_g])
+        _, _, vt = np.linalg.svd(jac_t)
+        b_new, c_new = self.bordering(self.fold_matrix(jac, self.phase_row(x)))
+        return x, vt[-1], (self.unpack(x)[1], b_new, c_new)
+
+
+def fold_curve(plane: _Plane, w0: float, speed_hi: float, load_range, max_dw: float,
+               settings: ContinuationSettings, max_points: int = 400):  # fmt: skip
+    """The I/II curve from the fold of the branch at speed ``w0`` to ``speed_hi``.
+
+    Returns speeds [rad/s], loads and periods [s] along the curve (None where the
+    one-parameter branch at ``w0`` has no fold).
+    """
+    lo, hi = load_range
+    fam = plane.family(w0)
+    p_h = hopf_parameter(fam, lo, hi, scan=96)
+    if p_h is None:
+        return None
+    points, _, events, sh = continue_orbits(fam, lo, min(hi, 2.0 * p_h), settings)
+    if not events["fold"]:
+        return None
+    ev = events["fold"][0]
+    near = min(points, key=lambda q: abs(q.arclength - ev["arclength"]))
+    fs = _FoldSystem(plane, sh, w0)
+    x0 = np.append(near.x, 1.0)
+    _, jac, _, _ = fs.periodicity(x0)
+    b, c = fs.bordering(fs.fold_matrix(jac, fs.phase_row(x0)))
+    row = np.zeros(x0.size)
+    row[-1] = 1.0
+    first = fs.solve(x0, row, 1.0, x0, b, c)
+    if first is None:
+        raise SolverError("continuation", f"the fold at speed {w0:g} rad/s did not converge")
+    x, t, data = first
+    if t[-1] < 0:
+        t = -t
+    bc = {"b": data[1], "c": data[2]}
+
+    def solve(x_pred, row, target, x_prev):
+        sol = fs.solve(x_pred, row, target, x_prev, bc["b"], bc["c"])
+        if sol is None:
+            return None
+        _, load, _ = fs.unpack(sol[0])[1:]
+        if not lo <= load <= hi:
+            return None
+        bc["b"], bc["c"] = sol[2][1], sol[2][2]
+        return sol
+
+    pts = _arclength_curve(
+        (x, t, data), t, solve, x.size - 1, 1.0 - 1e-12, speed_hi / w0, max_dw / w0, max_points
+    )
+    speed = np.array([fs.unpack(xx)[3] for xx, _ in pts])
+    load = np.array([fs.unpack(xx)[2] for xx, _ in pts])
+    period = np.array([d[0] for _, d in pts])
+    return speed, load, period
+
+
 def boundary_curve(
     model: BrakeModel,
     boundary: str,
@@ -125,7 +429,7 @@ def boundary_curve(
     settings: ContinuationSettings | None = None,
     progress=None,
 ) -> BoundaryCurve:
-    """The ``I/II`` or ``II/III`` boundary at ``points`` speeds in ``[speed_lo, speed_hi]``.
+    """The ``I/II`` or ``II/III`` boundary over the speeds ``[speed_lo, speed_hi]``.
 
     Parameters
     ----------
@@ -135,13 +439,14 @@ def boundary_curve(
     speed_lo, speed_hi : float
         [rad/s], ``0 < speed_lo < speed_hi``.
     points : int
-        Speeds, spaced evenly.
+        The curve's steps advance the speed by at most ``(speed_hi - speed_lo) /
+        (points - 1)``: at least that many points (more where the curve bends).
     pressure, normal_force : float, optional
         Not used (the load is the curve's unknown); accepted so that a held value is
         refused with a clear message.
     load_range : (float, float), optional
         Where the Hopf point is searched at the first speed (default 0.01-200 bar or
-        1-1e5 N).
+        1-1e5 N); the curve ends where it leaves this range.
     """
     if boundary not in BOUNDARIES:
         raise ParameterError("--boundary", f"must be I/II or II/III, got {boundary!r}")
@@ -154,50 +459,52 @@ def boundary_curve(
     kind = "pressure" if model.operating.pressure is not None else "normal_force"
     base = settings or ContinuationSettings()
     settings = ContinuationSettings(**{**base.__dict__, "stop_at_fold": True})
-    speeds = np.linspace(speed_lo, speed_hi, points)
     lo, hi = load_range or _load_range(model, kind)
-    load = np.full(points, np.nan)
-    hopf = np.full(points, np.nan)
-    period = np.full(points, np.nan)
-    prev_h = prev_f = None
-    for i, w in enumerate(speeds):
-        fam = Family.of(model, kind, speed=float(w))
-        if prev_h is None:
-            a, b = lo, hi
-        else:
-            a, b = max(lo, 0.7 * prev_h), min(hi, 1.4 * prev_h)
-        try:
-            p_h = hopf_parameter(fam, a, b, scan=24 if prev_h is not None else 96)
-            if p_h is None and prev_h is not None:
-                p_h = hopf_parameter(fam, lo, hi, scan=96)
-        except (ParameterError, SolverError):
-            p_h = None
-        if p_h is None:
-            prev_h = None
-            continue
-        hopf[i] = p_h
-        prev_h = p_h
+    plane = _Plane(model, kind)
+    max_dw = (speed_hi - speed_lo) / (points - 1)
+    try:
+        p_h = hopf_parameter(plane.family(speed_lo), lo, hi, scan=96)
+    except (ParameterError, SolverError):
+        p_h = None
+    none = ParameterError(
+        "--boundary",
+        f"no {boundary} boundary found at speed {speed_lo:g} rad/s in {kind} {lo:g}..{hi:g}",
+    )
+    if p_h is None:
+        raise none
+    try:
         if boundary == "II/III":
-            lam, _ = hopf_mode(fam, p_h)
-            load[i] = p_h
-            period[i] = 2 * math.pi / abs(lam.imag)
+            speed, load, period = hopf_curve(plane, speed_lo, p_h, speed_hi, max_dw)
+            hopf = load.copy()
         else:
-            floor = lo if prev_f is None else max(lo, 0.5 * prev_f)
-            try:
-                _, _, events, _ = continue_orbits(fam, floor, min(hi, 2.0 * p_h), settings)
-            except (ParameterError, SolverError):
-                continue
-            if events["fold"]:
-                load[i] = events["fold"][0]["parameter"]
-                period[i] = events["fold"][0]["period"]
-                prev_f = load[i]
-        if progress is not None:
-            progress(i + 1, points)
-    if not np.any(np.isfinite(load)):
-        raise ParameterError(
-            "--boundary", f"no {boundary} boundary found at any speed in {speed_lo:g}:{speed_hi:g}"
-        )
-    return BoundaryCurve(boundary, speeds, load, kind, hopf, period, model.name)
+            curve = fold_curve(plane, speed_lo, speed_hi, (lo, hi), max_dw, settings)
+            if curve is None:
+                raise none
+            speed, load, period = curve
+            hopf = _hopf_loads(plane, speed, p_h, (lo, hi))
+    except SolverError as exc:
+        raise ParameterError("--boundary", f"the {boundary} curve failed: {exc}") from None
+    if progress is not None:
+        progress(speed.size, speed.size)
+    return BoundaryCurve(boundary, speed, load, kind, hopf, period, model.name)
+
+
+def _hopf_loads(plane: _Plane, speeds, p_h: float, load_range) -> np.ndarray:
+    """The II/III load at each speed (eigenvalue root near the previous one)."""
+    lo, hi = load_range
+    out = np.full(speeds.size, np.nan)
+    prev = p_h
+    for i, w in enumerate(speeds):
+        fam = plane.family(float(w))
+        try:
+            got = hopf_parameter(fam, max(lo, 0.7 * prev), min(hi, 1.4 * prev), scan=12)
+            if got is None:
+                got = hopf_parameter(fam, lo, hi, scan=96)
+        except (ParameterError, SolverError):
+            got = None
+        if got is not None:
+            out[i] = prev = got
+    return out
 
 
 def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Dataset:
@@ -218,6 +525,21 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
             load_range=span, **kw,
         )  # fmt: skip
         out[f"{name}_grid"] = ds[name].copy()
-        out[name] = ("speed", np.interp(speeds, curve.speed, curve.load), ds[name].attrs)
+        out[name] = ("speed", _load_at(curve, speeds), ds[name].attrs)
     out.attrs["boundaries"] = "continuation"
+    return out
+
+
+def _load_at(curve: BoundaryCurve, speeds: np.ndarray) -> np.ndarray:
+    """The curve's load at each of ``speeds``: on the first segment (in arclength) that
+    spans the speed, where the curve turns back in speed; NaN outside its speeds."""
+    out = np.full(speeds.size, np.nan)
+    w, load = curve.speed, curve.load
+    for i, x in enumerate(speeds):
+        for k in range(w.size - 1):
+            a, b = w[k], w[k + 1]
+            if min(a, b) - 1e-12 * abs(x) <= x <= max(a, b) + 1e-12 * abs(x):
+                frac = 0.0 if a == b else float(np.clip((x - a) / (b - a), 0.0, 1.0))
+                out[i] = load[k] + frac * (load[k + 1] - load[k])
+                break
     return out
