@@ -103,6 +103,7 @@ def test_stable_branch_is_the_simulated_limit_cycle(one_dof, branch):
 
 
 def test_floquet_multipliers_of_the_stable_branch(branch):
+    assert np.all(branch.trivial_error < 1e-6)
     st = branch.stable
     assert st.sum() >= 5
     for mu, err in zip(branch.multipliers[st], branch.trivial_error[st], strict=True):
@@ -311,3 +312,15 @@ def test_no_false_period_doubling_or_torus():
     for case in cases:
         ev = _events(case)
         assert not ev["period_doubling"] and not ev["torus"]
+
+
+def test_trivial_multiplier_of_the_two_dof_brake_up_to_a_high_load():
+    # The shift along the orbit has the multiplier 1 exactly (Phi f(y0) = f(y(T))): the
+    # accuracy of the monodromy matrix, hardest on the stick-slip orbits at a high load.
+    model = resolve_model("idealized-brake", [])
+    b = continuation(model, "pressure", 1.0, 10.0, speed=SPEED)
+    assert b.parameter.max() == pytest.approx(10.0) and b.stable.sum() >= 10
+    assert np.all(b.trivial_error < 1e-6), b.trivial_error.max()
+    for mu in b.multipliers[b.stable]:
+        k = int(np.argmin(np.abs(mu - 1)))
+        assert np.all(np.abs(np.delete(mu, k)) < 1.0)

@@ -310,12 +310,12 @@ def _solve_adapting(sh: Shooter, fun, x0, max_adapt: int = 8):
     ``MESH_SLACK``, keeps the solution; it is adapted for the next orbit.
     """
     x = x0
-    for _ in range(max_adapt):
+    for attempt in range(max_adapt):
         sol = _newton(fun, x)
         if sol is None:
             return None
         x, _, (fl, sysc, pjac), _ = sol
-        if not too_coarse(sh.tau, fl, MESH_SLACK * sh.rtol):
+        if not too_coarse(sh.tau, fl, MESH_SLACK * sh.rtol) or attempt == max_adapt - 1:
             break
         sh.tau = adapt_mesh(sh.tau, fl, sh.rtol)
     if needs_adapting(sh.tau, fl, sh.rtol):
@@ -324,7 +324,7 @@ def _solve_adapting(sh: Shooter, fun, x0, max_adapt: int = 8):
 
 
 #: An orbit is accepted on a mesh whose largest error estimate is below this many ``rtol``.
-MESH_SLACK = 4.0
+MESH_SLACK = 10.0
 
 
 def continue_orbits(

@@ -36,6 +36,7 @@ class Flow:
     errors: np.ndarray
     kinks: np.ndarray
     tau: np.ndarray
+    crossings: np.ndarray
 
 
 def flow(
@@ -70,17 +71,31 @@ def flow(
     v_st = sliding_velocities(system, stages.reshape(3 * m, n)).reshape(m, 3)
     allv = np.concatenate([v_nodes[:-1, None], v_st], axis=1)
     kinks = (allv.min(axis=1) < 0) & (allv.max(axis=1) > 0)
+    crossings = np.full(m, np.nan)
+    frac = np.concatenate([[0.0], RADAU_C])
+    for k in np.flatnonzero(kinks):
+        # the root of the cubic collocation polynomial of v in the bracketing sub-interval
+        v = allv[k]
+        j = int(np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0])
+        at = frac[j] + (frac[j + 1] - frac[j]) * v[j] / (v[j] - v[j + 1])
+        roots = np.roots(np.polyfit(frac, v, 3))
+        real = roots[np.abs(roots.imag) < 1e-9].real
+        inside = real[(real >= frac[j]) & (real <= frac[j + 1])]
+        if inside.size:
+            at = float(inside[np.argmin(np.abs(inside - at))])
+        crossings[k] = tau[k] + at * (tau[k + 1] - tau[k])
     errors = err[:m]
     if sensitivities:
         # the monodromy matrix to SENSITIVITY_RATIO times the states' tolerance
         errors = np.maximum(errors, err[m:] / SENSITIVITY_RATIO)
     return Flow(
-        nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau
-    )
+        nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau,
+        crossings,
+    )  # fmt: skip
 
 
 #: Tolerance of the variational equation's local error estimate over the states' one.
-SENSITIVITY_RATIO = 1e4
+SENSITIVITY_RATIO = 1e3
 
 
 #: Longest interval (in t/T) allowed where the sliding velocity changes sign.
@@ -92,9 +107,12 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
 
     The embedded estimate is of third order: its local error scales as ``h^4``. An
     interval where the sliding velocity changes sign (the Jacobian jumps with ``|v|``,
-    which the estimate does not see) is split until it is shorter than ``KINK_WIDTH``.
+    which the estimate does not see) gets an interval of ``KINK_WIDTH`` around the sign
+    change (interpolated from the nodes and stages).
     """
     errors, kinks = fl.errors, fl.kinks
+    if tau.size != errors.size + 1:
+        raise ValueError("adapt_mesh: the flow was computed on another mesh")
     dt = np.diff(tau)
     out = [0.0]
     k = 0
@@ -102,8 +120,14 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
     while k < m:
         e = errors[k]
         if kinks[k] and dt[k] > KINK_WIDTH:
-            pieces = int(min(16, np.ceil(dt[k] / KINK_WIDTH)))
-            out.extend(np.linspace(tau[k], tau[k + 1], pieces + 1)[1:])
+            # an interval of KINK_WIDTH around the estimated sign change
+            # graded towards it (in case the estimate misses the interval)
+            tc = float(np.clip(fl.crossings[k], tau[k], tau[k + 1]))
+            offsets = 0.45 * KINK_WIDTH * 4.0 ** np.arange(4)
+            pts = np.concatenate([tc - offsets[::-1], tc + offsets])
+            pts = pts[(pts > tau[k] + 1e-3 * KINK_WIDTH) & (pts < tau[k + 1] - 1e-3 * KINK_WIDTH)]
+            out.extend(pts)
+            out.append(tau[k + 1])
             k += 1
         elif not np.isfinite(e) or e > rtol:
             pieces = 2 if not np.isfinite(e) else int(np.ceil(1.3 * (e / rtol) ** 0.25))
@@ -122,7 +146,31 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
             out.append(tau[k + 1])
             k += 1
     out[-1] = 1.0
-    return np.asarray(out)
+    return graded(np.asarray(out))
+
+
+#: Largest ratio of neighbouring intervals: features that move along the branch (the
+#: stick-slip transitions) still find a fine mesh around them at the next orbit.
+GRADING = 2.0
+
+
+def graded(tau: np.ndarray) -> np.ndarray:
+    """``tau`` with every interval split that is longer than ``GRADING`` times a
+    neighbour."""
+    for _ in range(64):
+        dt = np.diff(tau)
+        nb = np.minimum(np.append(dt[1:], np.inf), np.insert(dt[:-1], 0, np.inf))
+        pieces = np.ceil(dt / (GRADING * nb)).astype(int)
+        pieces = np.clip(pieces, 1, 8)
+        if np.all(pieces == 1):
+            return tau
+        idx = np.repeat(np.arange(dt.size), pieces)
+        first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+        j = np.arange(idx.size) - first + 1
+        new = tau[idx] + dt[idx] * (j / pieces[idx])
+        new[np.cumsum(pieces) - 1] = tau[1:]  # the old nodes exactly
+        tau = np.concatenate([tau[:1], new])
+    return tau
 
 
 def too_coarse(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
