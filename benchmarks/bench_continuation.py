@@ -1,16 +1,19 @@
-"""Cost of a branch of periodic orbits, cold and warm, against a simulation baseline.
+"""Cost of a branch of periodic orbits, cold and warm, against baselines in the same run.
 
 Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_continuation.py``
-(``--models one-dof,two-dof,real``).
+(``--models one-dof,two-dof,real``, ``--repeat N``).
 
 For each model at its thesis operating speed it prints, in the same process:
 
 1. the first call of ``continuation`` along the pressure (cold: includes the kernel's
-   compile if the cache is empty) and the second one (warm), wall and CPU seconds, and
-   the number of orbits;
-2. the baseline measured in the same run: one stick-slip cycle search from stick
-   (``find_stick_slip_cycle``, what each cell of the grid map costs) at the same speed,
-   and the ratio branch / cycle search: how many grid cells one branch costs.
+   compile if the cache is empty) and the best of ``--repeat`` further calls (warm),
+   wall and CPU seconds, the number of orbits and of flows over one period, and the
+   largest ``|mu_trivial - 1|`` (the monodromy's accuracy);
+2. the baselines measured in the same run: the same branch with the plain mesh policy
+   (no grading, no variational error estimate, every orbit re-solved until its mesh
+   meets ``rtol``), and one stick-slip cycle search from stick
+   (``find_stick_slip_cycle``, what each cell of the grid map costs) at the same
+   speed, with the ratios.
 
 Target of the issue: a branch at fixed pressure in under 10 s warm.
 """
@@ -18,9 +21,12 @@ Target of the issue: a branch at fixed pressure in under 10 s warm.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import creepgroan as cg
+import creepgroan.analysis.continuation.driver as driver
+import creepgroan.analysis.continuation.orbit as orbit
 from creepgroan.analysis.continuation import continuation
 from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
 
@@ -37,9 +43,42 @@ def _timed(fn):
     return out, time.perf_counter() - w0, time.process_time() - c0
 
 
+def _best(fn, repeat: int):
+    runs = [_timed(fn) for _ in range(repeat)]
+    return min(runs, key=lambda r: r[2])
+
+
+class _PlainMesh:
+    """The mesh policy without grading, variational estimate or slack (the baseline)."""
+
+    def __enter__(self):
+        self.saved = (orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK)
+        orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK = math.inf, math.inf, 1.0
+
+    def __exit__(self, *exc):
+        orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK = self.saved
+
+
+def _flows(fn):
+    count = [0]
+    real = driver.Shooter.periodicity
+
+    def counting(self, *a, **k):
+        count[0] += 1
+        return real(self, *a, **k)
+
+    driver.Shooter.periodicity = counting
+    try:
+        out = fn()
+    finally:
+        driver.Shooter.periodicity = real
+    return out, count[0]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--models", default="one-dof,two-dof")
+    ap.add_argument("--repeat", type=int, default=2)
     args = ap.parse_args()
     for name in args.models.split(","):
         preset, sets, speed, (lo, hi), p_cycle = CASES[name]
@@ -48,18 +87,27 @@ def main() -> None:
         def run(model=model, speed=speed, lo=lo, hi=hi):
             return continuation(model, "pressure", lo, hi, speed=speed)
 
-        branch, w_cold, c_cold = _timed(run)
-        _, w_warm, c_warm = _timed(run)
-        _timed(lambda m=model, s=speed, p=p_cycle: find_stick_slip_cycle(m, speed=s, pressure=p))
-        _, w_cyc, c_cyc = _timed(
-            lambda m=model, s=speed, p=p_cycle: find_stick_slip_cycle(m, speed=s, pressure=p)
+        (branch, _), w_cold, c_cold = _timed(lambda run=run: _flows(run))
+        (branch, flows), w_warm, c_warm = _best(lambda run=run: _flows(run), args.repeat)
+        with _PlainMesh():
+            (plain, flows_p), _, c_plain = _best(lambda run=run: _flows(run), args.repeat)
+        cycle = lambda m=model, s=speed, p=p_cycle: find_stick_slip_cycle(  # noqa: E731
+            m, speed=s, pressure=p
         )
+        _timed(cycle)
+        _, w_cyc, c_cyc = _best(cycle, args.repeat)
         verdict = "PASS" if w_warm < 10.0 else "FAIL"
         print(
-            f"{name}: {branch.parameter.size} orbits; cold {w_cold:.2f} s wall "
-            f"({c_cold:.2f} s CPU), warm {w_warm:.2f} s wall ({c_warm:.2f} s CPU) [{verdict}: "
-            f"< 10 s warm]; cycle search {w_cyc:.3f} s wall ({c_cyc:.3f} s CPU): "
-            f"branch = {c_warm / max(c_cyc, 1e-9):.0f} cycle searches (CPU)"
+            f"{name}: {branch.parameter.size} orbits, {flows} flows, max |mu_trivial - 1| "
+            f"{branch.trivial_error.max():.1e}, fold {branch.first('fold'):.6g} bar; cold "
+            f"{w_cold:.2f} s wall ({c_cold:.2f} s CPU), warm {w_warm:.2f} s wall "
+            f"({c_warm:.2f} s CPU) [{verdict}: < 10 s warm]\n"
+            f"  plain mesh policy: {flows_p} flows, {c_plain:.2f} s CPU, max |mu_trivial - 1| "
+            f"{plain.trivial_error.max():.1e}, fold {plain.first('fold'):.6g} bar: "
+            f"{c_plain / max(c_warm, 1e-9):.2f}x the CPU of the branch\n"
+            f"  cycle search {w_cyc:.3f} s wall ({c_cyc:.3f} s CPU): branch = "
+            f"{c_warm / max(c_cyc, 1e-9):.0f} cycle searches (CPU)",
+            flush=True,
         )
 
 
