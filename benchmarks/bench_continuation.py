@@ -10,8 +10,8 @@ For each model at its thesis operating speed it prints, in the same process:
    wall and CPU seconds, the number of orbits and of flows over one period, and the
    largest ``|mu_trivial - 1|`` (the monodromy's accuracy);
 2. the baselines measured in the same run: the same branch with the plain mesh policy
-   (no grading, no variational error estimate, every orbit re-solved until its mesh
-   meets ``rtol``), and one stick-slip cycle search from stick
+   of before (``rtol = 1e-8``, no grading, no variational error estimate, every orbit
+   re-solved until its mesh meets ``rtol``), and one stick-slip cycle search from stick
    (``find_stick_slip_cycle``, what each cell of the grid map costs) at the same
    speed, with the ratios.
 
@@ -27,7 +27,7 @@ import time
 import creepgroan as cg
 import creepgroan.analysis.continuation.driver as driver
 import creepgroan.analysis.continuation.orbit as orbit
-from creepgroan.analysis.continuation import continuation
+from creepgroan.analysis.continuation import ContinuationSettings, continuation
 from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
 
 CASES = {
@@ -52,11 +52,11 @@ class _PlainMesh:
     """The mesh policy without grading, variational estimate or slack (the baseline)."""
 
     def __enter__(self):
-        self.saved = (orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK)
-        orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK = math.inf, math.inf, 1.0
+        self.saved = (orbit.GRADING, orbit.SENSITIVITY_TOL, driver.MESH_SLACK)
+        orbit.GRADING, orbit.SENSITIVITY_TOL, driver.MESH_SLACK = math.inf, math.inf, 1.0
 
     def __exit__(self, *exc):
-        orbit.GRADING, orbit.SENSITIVITY_RATIO, driver.MESH_SLACK = self.saved
+        orbit.GRADING, orbit.SENSITIVITY_TOL, driver.MESH_SLACK = self.saved
 
 
 def _flows(fn):
@@ -84,13 +84,16 @@ def main() -> None:
         preset, sets, speed, (lo, hi), p_cycle = CASES[name]
         model = cg.load_preset(preset, sets)
 
-        def run(model=model, speed=speed, lo=lo, hi=hi):
-            return continuation(model, "pressure", lo, hi, speed=speed)
+        def run(model=model, speed=speed, lo=lo, hi=hi, settings=None):
+            return continuation(model, "pressure", lo, hi, speed=speed, settings=settings)
+
+        def run_plain(run=run):
+            return run(settings=ContinuationSettings(rtol=1e-8))
 
         (branch, _), w_cold, c_cold = _timed(lambda run=run: _flows(run))
         (branch, flows), w_warm, c_warm = _best(lambda run=run: _flows(run), args.repeat)
         with _PlainMesh():
-            (plain, flows_p), _, c_plain = _best(lambda run=run: _flows(run), args.repeat)
+            (plain, flows_p), _, c_plain = _best(lambda: _flows(run_plain), args.repeat)
         cycle = lambda m=model, s=speed, p=p_cycle: find_stick_slip_cycle(  # noqa: E731
             m, speed=s, pressure=p
         )

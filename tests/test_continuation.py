@@ -114,7 +114,8 @@ def test_floquet_multipliers_of_the_stable_branch(branch):
     unstable = ~st
     unstable[0] = False
     for mu in branch.multipliers[unstable]:
-        assert np.count_nonzero(np.abs(mu) > 1 + 1e-9) == 1
+        k = int(np.argmin(np.abs(mu - 1)))
+        assert np.count_nonzero(np.abs(np.delete(mu, k)) > 1) == 1
 
 
 @pytest.mark.parametrize("damping", [2.0, 0.5])

@@ -137,6 +137,7 @@ def flow_kernel(
     for i in range(n):
         sens[i, i] = 1.0
     rhs_s = np.empty((ns, ncol))
+    js = np.empty((3, n, ncol))
     f0 = np.empty(n)
     j0 = np.empty((n, n))
     emat = np.empty((n, n))
@@ -254,17 +255,21 @@ def flow_kernel(
                         for b in range(n):
                             mat[i * n + a, q * n + b] = -coef * jz[q, a, b]
                     mat[i * n + a, i * n + a] += 1.0
+            # J_q S once per stage, then combined with the coefficients
+            for q in range(3):
+                for a in range(n):
+                    for c in range(ncol):
+                        s = 0.0
+                        for b in range(n):
+                            s += jz[q, a, b] * sens[b, c]
+                        js[q, a, c] = s
             for i in range(3):
                 for a in range(n):
                     for c in range(ncol):
-                        acc = 0.0
-                        for q in range(3):
-                            coef = h * RADAU_A[i, q]
-                            s = 0.0
-                            for b in range(n):
-                                s += jz[q, a, b] * sens[b, c]
-                            acc += coef * s
-                        rhs_s[i * n + a, c] = acc
+                        rhs_s[i * n + a, c] = h * (
+                            RADAU_A[i, 0] * js[0, a, c] + RADAU_A[i, 1] * js[1, a, c]
+                            + RADAU_A[i, 2] * js[2, a, c]
+                        )  # fmt: skip
                     tcol = 0.0
                     pcol = 0.0
                     for q in range(3):

@@ -62,7 +62,7 @@ class ContinuationSettings:
         End the branch two orbits after its first fold (the boundary curves).
     """
 
-    rtol: float = 1e-8
+    rtol: float = 1e-6
     start_amplitude: float = 0.05
     step: float = 0.05
     min_step: float = 1e-5
@@ -124,7 +124,8 @@ class Shooter:
         y0, period, p = self.unpack(x)
         sysc = self.system(p)
         dp = 1e-7 * max(abs(p), 1e-12)
-        fl = flow(sysc, y0, period, tau, self.scale, shifted=self.system(p + dp), dp=dp)
+        fl = flow(sysc, y0, period, tau, self.scale, shifted=self.system(p + dp), dp=dp,
+                  rtol=self.rtol)  # fmt: skip
         self.evaluations += 1
         s = self.scale
         n = self.n

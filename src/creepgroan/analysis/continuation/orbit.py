@@ -40,12 +40,15 @@ class Flow:
 
 
 def flow(
-    system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0
-) -> Flow:
+    system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0,
+    rtol: float | None = None,
+) -> Flow:  # fmt: skip
     """``y(T)`` from ``y0`` over the mesh ``tau`` (and ``[Phi | dy/dT | dy/dp]``).
 
     ``shifted``: the system at the parameter plus ``dp`` (default: ``system`` itself,
-    so the last column is zero).
+    so the last column is zero). ``rtol``: the mesh's tolerance; given, the errors are
+    the larger of the states' estimate and the variational equation's, the latter
+    measured in ``SENSITIVITY_TOL`` (so both are compared with ``rtol``).
     """
     ensure_compiled(("orbits",))
     y0 = np.ascontiguousarray(y0, dtype=float)
@@ -85,17 +88,17 @@ def flow(
             at = float(inside[np.argmin(np.abs(inside - at))])
         crossings[k] = tau[k] + at * (tau[k + 1] - tau[k])
     errors = err[:m]
-    if sensitivities:
-        # the monodromy matrix to SENSITIVITY_RATIO times the states' tolerance
-        errors = np.maximum(errors, err[m:] / SENSITIVITY_RATIO)
+    if sensitivities and rtol is not None:
+        # the monodromy matrix to SENSITIVITY_TOL, whatever the states' tolerance
+        errors = np.maximum(errors, err[m:] * (rtol / SENSITIVITY_TOL))
     return Flow(
         nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau,
         crossings,
     )  # fmt: skip
 
 
-#: Tolerance of the variational equation's local error estimate over the states' one.
-SENSITIVITY_RATIO = 1e3
+#: Tolerance of the variational equation's local error estimate (scaled monodromy columns).
+SENSITIVITY_TOL = 1e-5
 
 
 #: Longest interval (in t/T) allowed where the sliding velocity changes sign.

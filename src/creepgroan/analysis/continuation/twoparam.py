@@ -278,7 +278,7 @@ class _FoldSystem:
         sysc = self.plane.system(w, load)
         dl = 1e-7 * max(abs(load), 1e-12)
         fl = flow(sysc, y0, period, sh.tau, sh.scale, shifted=self.plane.system(w, load + dl),
-                  dp=dl)  # fmt: skip
+                  dp=dl, rtol=sh.rtol)  # fmt: skip
         dw = 1e-7 * w
         up = flow(self.plane.system(w + dw, load), y0, period, sh.tau, sh.scale, False).end
         s = sh.scale
