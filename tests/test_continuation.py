@@ -325,3 +325,21 @@ def test_trivial_multiplier_of_the_two_dof_brake_up_to_a_high_load():
     for mu in b.multipliers[b.stable]:
         k = int(np.argmin(np.abs(mu - 1)))
         assert np.all(np.abs(np.delete(mu, k)) < 1.0)
+
+
+def test_trivial_multiplier_and_stability_of_the_real_brake_across_the_fold():
+    # The real brake (11 states, the pad modes up to 1.9 kHz) at 0.31 rad/s: from the Hopf
+    # point (the calibrated 2.0 bar) through the fold onto the stick-slip branch.
+    model = resolve_model("real-brake", [])
+    settings = ContinuationSettings(max_points=18)
+    b = continuation(model, "pressure", 1.75, 2.1, speed=0.31, settings=settings)
+    assert abs(b.hopf / 2.0 - 1) < 1e-3
+    assert np.all(b.trivial_error < 1e-6), b.trivial_error.max()
+    k = b.events["fold"][0]["index"]
+    assert not b.stable[1 : k + 1].any() and b.stable[k + 2 :].all() and b.stable.sum() >= 4
+    for mu in b.multipliers[1 : k + 1]:
+        j = int(np.argmin(np.abs(mu - 1)))
+        assert np.count_nonzero(np.abs(np.delete(mu, j)) > 1) == 1
+    # the I/II boundary of plain simulations from stick, bisected once to 1e-3 (1.8285 bar;
+    # a measured number, not computed here: a regression guard against independent truth)
+    assert abs(b.first("fold") / 1.8285 - 1) < 5e-3
