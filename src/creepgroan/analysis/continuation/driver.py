@@ -93,6 +93,7 @@ class Shooter:
     rtol: float
     tau: np.ndarray
     evaluations: int = 0
+    sens_tol: float = 1e-3
     _systems: dict = field(default_factory=dict)
 
     @property
@@ -125,7 +126,7 @@ class Shooter:
         sysc = self.system(p)
         dp = 1e-7 * max(abs(p), 1e-12)
         fl = flow(sysc, y0, period, tau, self.scale, shifted=self.system(p + dp), dp=dp,
-                  rtol=self.rtol)  # fmt: skip
+                  rtol=self.rtol, sens_tol=self.sens_tol)  # fmt: skip
         self.evaluations += 1
         s = self.scale
         n = self.n
@@ -481,6 +482,34 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
             x, pjac, fl, sysc = sol
             if at is None and float(np.linalg.norm(x - x_pred)) > 0.5 * ds:
                 return None
+        for _ in range(4):
+            err = trivial_error(fl)
+            if err > 0.1 * TRIVIAL_TARGET or sh.sens_tol >= SENS_TOL_MAX:
+                break
+            sh.sens_tol = min(SENS_TOL_MAX, 3.0 * sh.sens_tol)  # for the next orbits
+        for _ in range(4):
+            if trivial_error(fl) <= TRIVIAL_TARGET or sh.sens_tol <= SENS_TOL_MIN:
+                break
+            # the monodromy is not accurate enough: refine where the variational error is
+            sh.sens_tol = max(SENS_TOL_MIN, 0.1 * sh.sens_tol)
+            sh.tau = adapt_mesh(fl.tau, fl.with_tolerances(sh.rtol, sh.sens_tol), sh.rtol)
+            sol = _solve_adapting(sh, fun, x)
+            if sol is None:
+                return None
+            x, pjac, fl, sysc = sol
     except (SolverError, ParameterError):  # no convergence, or outside the admissible inputs
         return None
     return x, pjac, fl, sysc, iters
+
+
+#: Largest ``|mu_trivial - 1|`` accepted: beyond it the mesh is refined with a tighter
+#: variational tolerance and the orbit solved again; far below it the tolerance is relaxed.
+TRIVIAL_TARGET = 3e-7
+SENS_TOL_MIN, SENS_TOL_MAX = 1e-8, 1e-3
+
+
+def trivial_error(fl) -> float:
+    """``|mu - 1|`` of the monodromy's multiplier nearest to 1."""
+    n = fl.sensitivity.shape[0]
+    mu = np.linalg.eigvals(fl.sensitivity[:, :n])
+    return float(np.min(np.abs(mu - 1.0)))

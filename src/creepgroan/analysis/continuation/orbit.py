@@ -13,6 +13,7 @@ the residual is a smooth function of the unknowns.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,18 +38,27 @@ class Flow:
     kinks: np.ndarray
     tau: np.ndarray
     crossings: np.ndarray
+    state_errors: np.ndarray
+    sensitivity_errors: np.ndarray | None
+
+    def with_tolerances(self, rtol: float, sens_tol: float) -> Flow:
+        """The flow with its ``errors`` combined for other tolerances."""
+        if self.sensitivity_errors is None:
+            return self
+        errors = np.maximum(self.state_errors, self.sensitivity_errors * (rtol / sens_tol))
+        return dataclasses.replace(self, errors=errors)
 
 
 def flow(
     system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0,
-    rtol: float | None = None,
+    rtol: float | None = None, sens_tol: float | None = None,
 ) -> Flow:  # fmt: skip
     """``y(T)`` from ``y0`` over the mesh ``tau`` (and ``[Phi | dy/dT | dy/dp]``).
 
     ``shifted``: the system at the parameter plus ``dp`` (default: ``system`` itself,
     so the last column is zero). ``rtol``: the mesh's tolerance; given, the errors are
     the larger of the states' estimate and the variational equation's, the latter
-    measured in ``SENSITIVITY_TOL`` (so both are compared with ``rtol``).
+    measured in ``sens_tol`` (default ``SENSITIVITY_TOL``; so both compare with ``rtol``).
     """
     ensure_compiled(("orbits",))
     y0 = np.ascontiguousarray(y0, dtype=float)
@@ -88,18 +98,25 @@ def flow(
             at = float(inside[np.argmin(np.abs(inside - at))])
         crossings[k] = tau[k] + at * (tau[k + 1] - tau[k])
     errors = err[:m]
+    sens_errors = err[m:] if sensitivities else None
     if sensitivities and rtol is not None:
-        # the monodromy matrix to SENSITIVITY_TOL, whatever the states' tolerance
-        errors = np.maximum(errors, err[m:] * (rtol / SENSITIVITY_TOL))
+        # the monodromy matrix to sens_tol, whatever the states' tolerance
+        tol = SENSITIVITY_TOL if sens_tol is None else sens_tol
+        errors = np.maximum(errors, sens_errors * (rtol / tol))
     return Flow(
         nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau,
-        crossings,
+        crossings, err[:m], sens_errors,
     )  # fmt: skip
 
 
-#: Tolerance of the variational equation's local error estimate (scaled monodromy columns).
+#: Tolerance of the variational equation's local error estimate (scaled monodromy
+#: columns) where none is given; the continuation adapts its own to the trivial multiplier.
 SENSITIVITY_TOL = 1e-5
 
+
+#: Longest interval (in t/T) a merge may make: the amplitude and the least sliding
+#: velocity are read off the collocation polynomials, which need this resolution.
+MAX_INTERVAL = 1.0 / 80.0
 
 #: Longest interval (in t/T) allowed where the sliding velocity changes sign.
 KINK_WIDTH = 1e-6
@@ -142,6 +159,7 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
             and e < 2e-3 * rtol
             and errors[k + 1] < 2e-3 * rtol
             and not (kinks[k] or kinks[k + 1])
+            and dt[k] + dt[k + 1] <= MAX_INTERVAL
         ):
             out.append(tau[k + 2])
             k += 2
@@ -193,7 +211,9 @@ def needs_adapting(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
     if np.any(fl.kinks & (np.diff(tau) > KINK_WIDTH)):
         return True
     fine = errors < 2e-3 * rtol
-    return bool(np.count_nonzero(fine[:-1] & fine[1:]) > 0.25 * errors.size)
+    dt = np.diff(tau)
+    pairs = fine[:-1] & fine[1:] & (dt[:-1] + dt[1:] <= MAX_INTERVAL)
+    return bool(np.count_nonzero(pairs) > 0.25 * errors.size)
 
 
 def dense_states(fl: Flow, tau: np.ndarray, points: int = 0) -> tuple[np.ndarray, np.ndarray]:
