@@ -22,7 +22,7 @@ back in either parameter:
   Dynamical Equilibria*, SIAM 2000, ch. 3). The periodicity's derivatives are the
   exact ones of the discrete flow (the speed's: a difference quotient); ``G``'s
   gradient is a difference quotient at each step's predicted point, kept through its
-  corrector (a chord iteration).
+  corrector (a chord iteration) while that contracts fast, else computed anew.
 
 Each step predicts along the curve's unit tangent and corrects with the arclength
 condition (Keller); the step advances the speed by at most the requested spacing and
@@ -337,6 +337,7 @@ class _FoldSystem:
                 grad_g = self.fold_gradient(x_pred, phase, b, c)
                 x = x_pred.copy()
                 done = False
+                last = np.inf
                 for _ in range(max_iter):
                     g, jac, fl, _ = self.periodicity(x)
                     a = self.fold_matrix(jac, phase)
@@ -347,9 +348,14 @@ class _FoldSystem:
                     x = x + dx
                     if not np.all(np.isfinite(x)):
                         return None
-                    if np.max(np.abs(dx)) < 1e-10:
+                    step = float(np.max(np.abs(dx)))
+                    if step < 1e-10:
                         done = True
                         break
+                    if step > 0.25 * last:
+                        # the chord contracts slowly: the fold row's gradient anew
+                        grad_g = self.fold_gradient(x, phase, b, c)
+                    last = step
                 if not done:
                     return None
                 if not too_coarse(self.sh.tau, fl, MESH_SLACK * self.sh.rtol):
