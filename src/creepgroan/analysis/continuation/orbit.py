@@ -13,6 +13,7 @@ the residual is a smooth function of the unknowns.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,15 +36,29 @@ class Flow:
     sensitivity: np.ndarray | None
     errors: np.ndarray
     kinks: np.ndarray
+    tau: np.ndarray
+    crossings: np.ndarray
+    state_errors: np.ndarray
+    sensitivity_errors: np.ndarray | None
+
+    def with_tolerances(self, rtol: float, sens_tol: float) -> Flow:
+        """The flow with its ``errors`` combined for other tolerances."""
+        if self.sensitivity_errors is None:
+            return self
+        errors = np.maximum(self.state_errors, self.sensitivity_errors * (rtol / sens_tol))
+        return dataclasses.replace(self, errors=errors)
 
 
 def flow(
-    system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0
-) -> Flow:
+    system, y0, period: float, tau, scale, sensitivities: bool = True, shifted=None, dp=1.0,
+    rtol: float | None = None, sens_tol: float | None = None,
+) -> Flow:  # fmt: skip
     """``y(T)`` from ``y0`` over the mesh ``tau`` (and ``[Phi | dy/dT | dy/dp]``).
 
     ``shifted``: the system at the parameter plus ``dp`` (default: ``system`` itself,
-    so the last column is zero).
+    so the last column is zero). ``rtol``: the mesh's tolerance; given, the errors are
+    the larger of the states' estimate and the variational equation's, the latter
+    measured in ``sens_tol`` (default ``SENSITIVITY_TOL``; so both compare with ``rtol``).
     """
     ensure_compiled(("orbits",))
     y0 = np.ascontiguousarray(y0, dtype=float)
@@ -56,7 +71,7 @@ def flow(
     shifted = system if shifted is None else shifted
     if not np.array_equal(shifted.packed[1], system.packed[1]):
         raise SolverError("orbit", "the shifted system has another layout")
-    err = np.empty(m)
+    err = np.empty(2 * m if sensitivities else m)
     status = flow_kernel(
         *system.packed, y0, float(period), tau, np.ascontiguousarray(scale, dtype=float),
         bool(sensitivities), shifted.packed[0], float(dp), nodes, stages, sens, err,
@@ -69,8 +84,39 @@ def flow(
     v_st = sliding_velocities(system, stages.reshape(3 * m, n)).reshape(m, 3)
     allv = np.concatenate([v_nodes[:-1, None], v_st], axis=1)
     kinks = (allv.min(axis=1) < 0) & (allv.max(axis=1) > 0)
-    return Flow(nodes[-1].copy(), nodes, stages, sens if sensitivities else None, err, kinks)
+    crossings = np.full(m, np.nan)
+    frac = np.concatenate([[0.0], RADAU_C])
+    for k in np.flatnonzero(kinks):
+        # the root of the cubic collocation polynomial of v in the bracketing sub-interval
+        v = allv[k]
+        j = int(np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0])
+        at = frac[j] + (frac[j + 1] - frac[j]) * v[j] / (v[j] - v[j + 1])
+        roots = np.roots(np.polyfit(frac, v, 3))
+        real = roots[np.abs(roots.imag) < 1e-9].real
+        inside = real[(real >= frac[j]) & (real <= frac[j + 1])]
+        if inside.size:
+            at = float(inside[np.argmin(np.abs(inside - at))])
+        crossings[k] = tau[k] + at * (tau[k + 1] - tau[k])
+    errors = err[:m]
+    sens_errors = err[m:] if sensitivities else None
+    if sensitivities and rtol is not None:
+        # the monodromy matrix to sens_tol, whatever the states' tolerance
+        tol = SENSITIVITY_TOL if sens_tol is None else sens_tol
+        errors = np.maximum(errors, sens_errors * (rtol / tol))
+    return Flow(
+        nodes[-1].copy(), nodes, stages, sens if sensitivities else None, errors, kinks, tau,
+        crossings, err[:m], sens_errors,
+    )  # fmt: skip
 
+
+#: Tolerance of the variational equation's local error estimate (scaled monodromy
+#: columns) where none is given; the continuation adapts its own to the trivial multiplier.
+SENSITIVITY_TOL = 1e-5
+
+
+#: Longest interval (in t/T) a merge may make: the amplitude and the least sliding
+#: velocity are read off the collocation polynomials, which need this resolution.
+MAX_INTERVAL = 1.0 / 80.0
 
 #: Longest interval (in t/T) allowed where the sliding velocity changes sign.
 KINK_WIDTH = 1e-6
@@ -81,9 +127,12 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
 
     The embedded estimate is of third order: its local error scales as ``h^4``. An
     interval where the sliding velocity changes sign (the Jacobian jumps with ``|v|``,
-    which the estimate does not see) is split until it is shorter than ``KINK_WIDTH``.
+    which the estimate does not see) gets an interval of ``KINK_WIDTH`` around the sign
+    change (interpolated from the nodes and stages).
     """
     errors, kinks = fl.errors, fl.kinks
+    if tau.size != errors.size + 1:
+        raise ValueError("adapt_mesh: the flow was computed on another mesh")
     dt = np.diff(tau)
     out = [0.0]
     k = 0
@@ -91,8 +140,14 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
     while k < m:
         e = errors[k]
         if kinks[k] and dt[k] > KINK_WIDTH:
-            pieces = int(min(16, np.ceil(dt[k] / KINK_WIDTH)))
-            out.extend(np.linspace(tau[k], tau[k + 1], pieces + 1)[1:])
+            # an interval of KINK_WIDTH around the estimated sign change
+            # graded towards it (in case the estimate misses the interval)
+            tc = float(np.clip(fl.crossings[k], tau[k], tau[k + 1]))
+            offsets = 0.45 * KINK_WIDTH * 4.0 ** np.arange(4)
+            pts = np.concatenate([tc - offsets[::-1], tc + offsets])
+            pts = pts[(pts > tau[k] + 1e-3 * KINK_WIDTH) & (pts < tau[k + 1] - 1e-3 * KINK_WIDTH)]
+            out.extend(pts)
+            out.append(tau[k + 1])
             k += 1
         elif not np.isfinite(e) or e > rtol:
             pieces = 2 if not np.isfinite(e) else int(np.ceil(1.3 * (e / rtol) ** 0.25))
@@ -104,6 +159,7 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
             and e < 2e-3 * rtol
             and errors[k + 1] < 2e-3 * rtol
             and not (kinks[k] or kinks[k + 1])
+            and dt[k] + dt[k + 1] <= MAX_INTERVAL
         ):
             out.append(tau[k + 2])
             k += 2
@@ -111,7 +167,40 @@ def adapt_mesh(tau: np.ndarray, fl: Flow, rtol: float) -> np.ndarray:
             out.append(tau[k + 1])
             k += 1
     out[-1] = 1.0
-    return np.asarray(out)
+    return graded(np.asarray(out))
+
+
+#: Largest ratio of neighbouring intervals: features that move along the branch (the
+#: stick-slip transitions) still find a fine mesh around them at the next orbit.
+GRADING = 2.0
+
+
+def graded(tau: np.ndarray) -> np.ndarray:
+    """``tau`` with every interval split that is longer than ``GRADING`` times a
+    neighbour."""
+    for _ in range(64):
+        dt = np.diff(tau)
+        nb = np.minimum(np.append(dt[1:], np.inf), np.insert(dt[:-1], 0, np.inf))
+        pieces = np.ceil(dt / (GRADING * nb)).astype(int)
+        pieces = np.clip(pieces, 1, 8)
+        if np.all(pieces == 1):
+            return tau
+        idx = np.repeat(np.arange(dt.size), pieces)
+        first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+        j = np.arange(idx.size) - first + 1
+        new = tau[idx] + dt[idx] * (j / pieces[idx])
+        new[np.cumsum(pieces) - 1] = tau[1:]  # the old nodes exactly
+        tau = np.concatenate([tau[:1], new])
+    return tau
+
+
+def too_coarse(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
+    """Whether some interval's error exceeds ``rtol`` (or a sign change of the sliding
+    velocity lies in a long interval)."""
+    errors = fl.errors
+    if not np.all(np.isfinite(errors)) or errors.max() > rtol:
+        return True
+    return bool(np.any(fl.kinks & (np.diff(tau) > KINK_WIDTH)))
 
 
 def needs_adapting(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
@@ -122,7 +211,9 @@ def needs_adapting(tau: np.ndarray, fl: Flow, rtol: float) -> bool:
     if np.any(fl.kinks & (np.diff(tau) > KINK_WIDTH)):
         return True
     fine = errors < 2e-3 * rtol
-    return bool(np.count_nonzero(fine[:-1] & fine[1:]) > 0.25 * errors.size)
+    dt = np.diff(tau)
+    pairs = fine[:-1] & fine[1:] & (dt[:-1] + dt[1:] <= MAX_INTERVAL)
+    return bool(np.count_nonzero(pairs) > 0.25 * errors.size)
 
 
 def dense_states(fl: Flow, tau: np.ndarray, points: int = 0) -> tuple[np.ndarray, np.ndarray]:
