@@ -152,3 +152,30 @@ def test_points_from_a_ramp_result(tmp_path):
         ("I/II", 0.2, 2.3, "load"),
         ("II/III", 0.2, 2.9, "load"),
     ]
+
+
+def test_one_step_leave_one_out_agrees_with_full_refits():
+    """The default leave-one-out (one Gauss-Newton step from the full fit) against the full
+    Levenberg-Marquardt refit without each point, on noisy synthetic points."""
+    truth = _truth_model()
+    specs = [("II/III", w, 3.0, "load") for w in (0.08, 0.15, 0.3, 0.45)]
+    points = _points(truth, specs)
+    noisy = [
+        CalibrationPoint(p.boundary, p.speed, p.load * (1 + 0.02 * e), label=p.label)
+        for p, e in zip(points, (1.0, -0.7, 0.4, -1.2), strict=True)
+    ]
+    step = calibrate(PRESET, noisy, list(TRUTH))
+    refit = calibrate(PRESET, noisy, list(TRUTH), loo_refit=True)
+    assert np.all(np.isfinite(step.loo_error))
+    # left-out errors of a few per cent, alike to a small fraction of themselves
+    np.testing.assert_allclose(step.loo_error, refit.loo_error, atol=0.003)
+
+
+def test_a_predicted_bracket_never_changes_the_i_ii_boundary():
+    """A warm start with a tight spread that misses the boundary widens its bracket and
+    finds the same boundary as the cold search (to the tolerance)."""
+    point = CalibrationPoint("I/II", 0.2, 2.3, "pressure", "load", label="row 1")
+    cold = model_boundary(PRESET, point, rel_tol=1e-4)
+    for guess in (cold * 1.03, cold / 1.02, cold * (1 + 2e-4)):
+        warm = model_boundary(PRESET, point, guess, rel_tol=1e-4, spread=1e-4)
+        assert warm == pytest.approx(cold, rel=2.5e-4)

@@ -56,7 +56,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--method", choices=("lm", "de"), default="lm", help="lm (default) or de")
     p.add_argument("--seed", metavar="S", help="seed of differential evolution")
-    p.add_argument("--no-loo", action="store_true", help="skip the leave-one-out refits")
+    p.add_argument("--no-loo", action="store_true", help="skip the leave-one-out predictions")
+    p.add_argument(
+        "--loo-refit",
+        action="store_true",
+        help="leave-one-out by a full refit per point (slow) instead of one Gauss-Newton step",
+    )
     p.add_argument("--out", metavar="FILE.toml", help="write the calibrated model file")
     p.add_argument("--plot", metavar="FILE.png", help="picture: boundaries, points, residuals")
     p.set_defaults(run=run)
@@ -120,6 +125,7 @@ def run(args) -> int:
             method=args.method,
             seed=seed,
             leave_one_out=not args.no_loo,
+            loo_refit=args.loo_refit,
             log=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
         )
         print(result.summary())

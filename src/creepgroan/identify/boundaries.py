@@ -114,6 +114,7 @@ def _cycle_boundary(
     guess: float | None,
     rel_tol: float,
     settings: CycleSettings,
+    spread: float | None = None,
 ) -> float:
     mech = model.structure.mechanics()
     shaft = model.structure.shaft
@@ -139,7 +140,13 @@ def _cycle_boundary(
         return cache[x]
 
     x0 = point.measured if guess is None else guess
-    step = 1.004 if guess is not None else 1.1
+    if guess is None:
+        step = 1.1
+    elif spread is None:
+        step = 1.004
+    else:
+        # a predicted start: a bracket of its expected error (never below the tolerance)
+        step = 1.0 + min(max(float(spread), 1.5 * rel_tol), 0.1)
     a = b = x0
     if exists(x0):
         b = x0
@@ -184,6 +191,7 @@ def model_boundary(
     *,
     rel_tol: float = 1e-6,
     settings: CycleSettings | None = None,
+    spread: float | None = None,
 ) -> float:
     """The model's value of the point's ramped coordinate on the point's boundary.
 
@@ -199,6 +207,11 @@ def model_boundary(
         Relative tolerance of the I/II bisection (the II/III root is found to round-off).
     settings : CycleSettings, optional
         Of the cycle search.
+    spread : float, optional
+        Expected relative error of ``guess`` (a prediction): the I/II search brackets
+        ``guess (1 +- spread)`` first instead of +-0.4 %, so that a good prediction costs
+        fewer cycle searches. The bracket widens (squaring its factor) until it holds the
+        boundary, so a wrong spread costs searches, never accuracy.
 
     Returns
     -------
@@ -212,4 +225,4 @@ def model_boundary(
     """
     if point.boundary == BOUNDARY_23:
         return float(_hopf(model, point, guess, rel_tol))
-    return float(_cycle_boundary(model, point, guess, rel_tol, settings or CycleSettings()))
+    return float(_cycle_boundary(model, point, guess, rel_tol, settings or CycleSettings(), spread))

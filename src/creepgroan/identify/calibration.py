@@ -32,7 +32,11 @@ flags rest on the Jacobian alone.
 
 Leave-one-out: each point is left out in turn, the rest refitted from the optimum and the
 left-out point predicted; its relative error is the honest measure of how well the
-calibrated model predicts a point it was not fitted on.
+calibrated model predicts a point it was not fitted on. The refit is by default one
+Gauss-Newton step from the full fit, ``theta_(-i) = theta - J_(-i)^+ r_(-i)`` with the
+Jacobian of the optimum without row ``i`` (the linearised refit; the left-out point itself
+is evaluated with the full model), and a full Levenberg-Marquardt refit with
+``loo_refit=True``.
 
 This module is part of the numerical core: it never imports matplotlib.
 """
@@ -75,8 +79,11 @@ __all__ = [
 
 #: Parameters fitted unless told otherwise (those the model has).
 DEFAULT_FREE = ("brake.pressure_area", "friction.mu_static", "friction.stribeck_velocity")
-#: Relative tolerance of the I/II bisection during the fit.
-BOUNDARY_TOL = 2e-5
+#: Relative tolerance of the I/II bisection during the fit (a hundredth of ``FD_STEP``).
+BOUNDARY_TOL = 1e-4
+#: The fit stops when a step lowers ``sum r^2`` by less than this fraction: such a step
+#: moves the parameters by about ``sqrt(CONVERGENCE (n - k))`` standard deviations.
+CONVERGENCE = 1e-4
 WEAK_FACTOR = 1.5
 WEAK_CORRELATION = 0.95
 WEAK_SINGULAR = 1e-3
@@ -105,6 +112,7 @@ def _fit(
 
     r = fun(theta)
     jac = _fd_jacobian(fun, theta, r, hi) if jac0 is None else np.array(jac0, dtype=float)
+    ev.learn(jac, theta, indices)
     fresh = jac0 is None
     lam = 1e-3
     cost = float(r @ r)
@@ -124,14 +132,16 @@ def _fit(
         r_new = fun(t_new)
         c_new = float(r_new @ r_new)
         jac = jac + np.outer(r_new - r - jac @ step, step) / float(step @ step)
+        ev.learn(jac, t_new, indices)
         fresh = False
         if c_new < cost:
-            # the I/II boundaries are bisected to BOUNDARY_TOL: smaller gains are noise
-            converged = cost - c_new < 1e-6 * cost or np.max(np.abs(step)) < 1e-6
+            # smaller gains move the estimate by a small fraction of its uncertainty (and
+            # the I/II boundaries are only bisected to BOUNDARY_TOL)
+            converged = cost - c_new < CONVERGENCE * cost or np.max(np.abs(step)) < 1e-6
             theta, r, cost = t_new, r_new, c_new
             lam = max(lam / 5.0, 1e-9)
             if converged:
-                message = "relative reduction below 1e-6"
+                message = f"relative reduction below {CONVERGENCE:g}"
                 break
         else:
             lam *= 8.0
@@ -140,6 +150,7 @@ def _fit(
                     message = "no further reduction"
                     break
                 jac = _fd_jacobian(fun, theta, r, hi)
+                ev.learn(jac, theta, indices)
                 fresh = True
                 lam = 1e-3
     if final_jacobian and not fresh:
@@ -386,19 +397,30 @@ class Calibration:
         ref = float(np.median(loads)) if loads else 1.0
         out = {"speed": np.asarray(speeds, float), "load_kind": load_kind}
         for b, name in ((BOUNDARY_23, "II/III"), (BOUNDARY_12, "I/II")):
-            vals = []
-            guess = None
+            vals: list[float] = []
+            found: list[tuple[float, float]] = []  # (speed, boundary) of the last speeds
             for w in speeds:
                 pt = CalibrationPoint(b, float(w), ref, load_kind, "load", label="curve")
                 if b == BOUNDARY_12 and not cycle:
                     vals.append(np.nan)
                     continue
+                guess = spread = None
+                if found:
+                    guess = found[-1][1]
+                if len(found) >= 2:
+                    # along the curve: extrapolate the last two (log-log), bracket a part
+                    # of that move
+                    (w1, y1), (w2, y2) = found[-2:]
+                    slope = math.log(y2 / y1) / math.log(w2 / w1)
+                    move = slope * math.log(w / w2)
+                    guess, spread = y2 * math.exp(move), 0.3 * abs(move) + 2e-3
                 try:
-                    guess = model_boundary(self.model, pt, guess, rel_tol=1e-3)
-                    vals.append(guess)
+                    y = model_boundary(self.model, pt, guess, rel_tol=1e-3, spread=spread)
+                    vals.append(y)
+                    found.append((float(w), y))
                 except CreepgroanError:
                     vals.append(np.nan)
-                    guess = None
+                    found = []
             out[name] = np.array(vals)
         return out
 
@@ -463,6 +485,7 @@ def calibrate(
     method: str = "lm",
     seed: int | None = None,
     leave_one_out: bool = True,
+    loo_refit: bool = False,
     max_iterations: int = 15,
     max_generations: int = 15,
     log: Callable[[str], None] | None = None,
@@ -485,7 +508,10 @@ def calibrate(
     seed : int, optional
         Of differential evolution.
     leave_one_out : bool
-        Refit without each point and predict it.
+        Predict each point from the fit without it.
+    loo_refit : bool
+        Leave-one-out by a full refit without each point (slow: a fit per point) instead
+        of one Gauss-Newton step from the full fit.
     max_iterations : int
         Steps of the local method.
     max_generations : int
@@ -547,13 +573,19 @@ def calibrate(
     n = len(points)
     loo_pred = np.full(n, np.nan)
     if leave_one_out and n - 1 >= k:
+        lo, hi = space.theta_bounds
         for i in range(n):
             say(f"leave out {points[i].name}")
             keep = [m for m in range(n) if m != i]
             try:
-                th_i, _, _, _ = _fit(
-                    ev, theta, keep, max_iterations, jac0=j[keep], final_jacobian=False
-                )
+                if loo_refit:
+                    th_i, _, _, _ = _fit(
+                        ev, theta, keep, max_iterations, jac0=j[keep], final_jacobian=False
+                    )
+                else:
+                    # one Gauss-Newton step of the refit from the full fit (linearised)
+                    d = np.linalg.lstsq(j[keep], -r[keep], rcond=None)[0]
+                    th_i = np.clip(theta + d, lo, hi)
                 loo_pred[i] = ev.predict(space.values(th_i), [i])[0]
             except CreepgroanError:
                 loo_pred[i] = np.nan

@@ -154,32 +154,64 @@ def default_bounds(key: str, value: float) -> tuple[float, float]:
 
 
 class _Evaluator:
-    """Residuals of the points for given parameters, with warm starts and a count."""
+    """Residuals of the points for given parameters, with warm starts and a count.
+
+    The warm start of point ``i`` is its boundary at the nearest parameters evaluated so
+    far; once a Jacobian is known (:meth:`learn`), moved to the new parameters along it
+    (first order), with the I/II bracket sized to the expected error of that prediction.
+    """
 
     def __init__(self, space: ParameterSpace, points: Sequence[CalibrationPoint], rel_tol: float):
         self.space = space
         self.points = list(points)
         self.rel_tol = rel_tol
-        self.guess: dict[int, float] = {}
         self.evaluations = 0
-        self._cache: dict[tuple, np.ndarray] = {}
+        self._cache: dict[tuple, float] = {}
+        #: per point: evaluated (theta, boundary) pairs
+        self._seen: dict[int, list[tuple[np.ndarray, float]]] = {}
+        #: per point: d log(boundary) / d theta, from the last Jacobian
+        self._slope: dict[int, np.ndarray] = {}
+
+    def learn(self, jac: np.ndarray, theta, indices: Sequence[int] | None = None) -> None:
+        """Take the slopes of the boundaries from a residual Jacobian at ``theta``."""
+        idx = range(len(self.points)) if indices is None else indices
+        y = self.predict(self.space.values(theta), list(idx))
+        for row, i, yi in zip(np.asarray(jac), idx, y, strict=True):
+            pt = self.points[i]
+            # r = w (y - m) / m: d log y / d theta = dr/dtheta * m / (w y)
+            self._slope[i] = np.asarray(row, float) * pt.measured / (pt.weight * yi)
+
+    def _start(self, i: int, theta: np.ndarray) -> tuple[float | None, float | None]:
+        seen = self._seen.get(i)
+        if not seen:
+            return None, None
+        th, y = min(seen, key=lambda e: float(np.sum((e[0] - theta) ** 2)))
+        slope = self._slope.get(i)
+        if slope is None:
+            return y, None
+        step = slope @ (theta - th)
+        # the error of a first-order move: a fraction of the move (curvature, a stale
+        # slope), and not below a few tolerances
+        return y * float(np.exp(step)), 0.25 * abs(float(step)) + 2 * self.rel_tol
 
     def predict(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
         idx = range(len(self.points)) if indices is None else indices
-        key = (tuple(np.round(np.asarray(values, float), 15)), tuple(idx))
-        if key in self._cache:
-            return self._cache[key]
+        vkey = tuple(np.round(np.asarray(values, float), 15))
+        theta = self.space.theta(values)
         out = np.empty(len(idx))
         models: dict[tuple, BrakeModel] = {}
         for j, i in enumerate(idx):
+            if (vkey, i) in self._cache:
+                out[j] = self._cache[vkey, i]
+                continue
             pt = self.points[i]
             if pt.overrides not in models:
                 models[pt.overrides] = self.space.model_at(values, pt.overrides)
-            y = model_boundary(models[pt.overrides], pt, self.guess.get(i), rel_tol=self.rel_tol)
-            self.guess[i] = y
-            out[j] = y
+            guess, spread = self._start(i, theta)
+            y = model_boundary(models[pt.overrides], pt, guess, rel_tol=self.rel_tol, spread=spread)
+            self._seen.setdefault(i, []).append((theta, y))
+            self._cache[vkey, i] = out[j] = y
             self.evaluations += 1
-        self._cache[key] = out
         return out
 
     def residuals(self, values, indices=None) -> np.ndarray:
