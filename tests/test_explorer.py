@@ -1,12 +1,14 @@
 """``creepgroan explore``: the page in headless Chromium, driven as a person would.
 
 One explorer process (the real command, a 10 x 10 coarse and 14 x 14 refined map) serves
-every test of this module; the last tests stop it with SIGTERM, and another with SIGINT.
+every test of this module; the last tests stop it with SIGTERM, and another with SIGINT,
+and check that none of the map's worker processes is left behind.
 Screenshots go to ``out/screenshots/`` for a person to look at.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -39,8 +41,19 @@ def _start(*extra: str, preexec_fn=None) -> tuple[subprocess.Popen, str]:
     return proc, line.split(" at ")[1].split()[0]
 
 
+def _workers(proc: subprocess.Popen, count: int = 1, timeout: float = 120.0) -> list:
+    """The server's child processes (its map workers) once there are ``count`` of them."""
+    end = time.monotonic() + timeout
+    while True:
+        children = psutil.Process(proc.pid).children(recursive=True)
+        if len(children) >= count or time.monotonic() > end or proc.poll() is not None:
+            return children
+        time.sleep(0.1)
+
+
 def _stop(proc: subprocess.Popen, sig: int) -> tuple[int, str, list]:
-    children = psutil.Process(proc.pid).children(recursive=True)
+    children = _workers(proc)
+    assert children, "the map's worker processes never started"
     proc.send_signal(sig)
     try:
         _, err = proc.communicate(timeout=60)
@@ -191,6 +204,13 @@ def test_the_download_is_the_current_model_as_a_model_file(page):
     assert model.friction.mu_static - model.friction.mu_dynamic == pytest.approx(0.015)
 
 
+def test_the_map_runs_in_one_worker_process_per_core(server):
+    proc, _ = server
+    cores = os.cpu_count() or 1
+    children = _workers(proc, cores)
+    assert len(children) == (cores if cores > 1 else 0)
+
+
 def test_sigterm_ends_the_server_cleanly(server):
     proc, _ = server
     code, err, left = _stop(proc, signal.SIGTERM)
@@ -199,8 +219,8 @@ def test_sigterm_ends_the_server_cleanly(server):
 
 
 def test_sigint_ends_the_server_cleanly():
-    proc, _ = _start("--coarse", "3", "--fine", "3")
-    time.sleep(0.5)
+    """While the map is computed in worker processes: none is left behind."""
+    proc, _ = _start("--coarse", "3", "--fine", "3", "--workers", "2")
     code, err, left = _stop(proc, signal.SIGINT)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err
     assert left == []
@@ -210,10 +230,9 @@ def test_sigint_ends_the_server_even_when_started_with_sigint_ignored():
     """A parent that ignores SIGINT (a shell's background job, some test runners) passes
     that on through exec; the explorer still stops on Ctrl-C as it says it does."""
     proc, _ = _start(
-        "--coarse", "3", "--fine", "3",
+        "--coarse", "3", "--fine", "3", "--workers", "2",
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )  # fmt: skip
-    time.sleep(0.5)
     code, err, left = _stop(proc, signal.SIGINT)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err
     assert left == []

@@ -30,12 +30,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--coarse", metavar="N", default="12", help="points per axis, first map (12)")
     p.add_argument("--fine", metavar="N", default="36", help="points per axis, refined map (36)")
     p.add_argument("--duration", metavar="T", default="1.0", help="run of a clicked cell [s]")
+    p.add_argument(
+        "--workers", metavar="K", help="processes computing the map (default: all cores)"
+    )
     p.set_defaults(run=run)
     return p
 
 
 def run(args) -> int:
-    from creepgroan.cli._args import pair
+    from creepgroan.cli._args import pair, workers
     from creepgroan.cli._common import integer, number, sigterm_as_interrupt
     from creepgroan.errors import ParameterError
     from creepgroan.explorer import Explorer
@@ -51,7 +54,13 @@ def run(args) -> int:
     fine = integer("--fine", args.fine, minimum=2)
     duration = number("--duration", args.duration, positive=True)
     explorer = Explorer(
-        args.model, speed=speed, load=pressure, coarse=coarse, fine=fine, duration=duration
+        args.model,
+        speed=speed,
+        load=pressure,
+        coarse=coarse,
+        fine=fine,
+        duration=duration,
+        workers=workers(args.workers),
     )
     from creepgroan.explorer.app import serve
 

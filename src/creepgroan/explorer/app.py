@@ -301,4 +301,4 @@ def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, *, ready=N
         server.serve_forever(poll_interval=0.2)
     finally:
         server.server_close()
-        explorer.cancel(timeout=10.0)
+        explorer.close()  # the map's worker processes end with the server

@@ -1,9 +1,15 @@
 """The explorer's state, without the web page: the model, its edited parameters, the map
 computed in the background (coarse first, then refined) and the runs at clicked cells.
 
-The heavy work calls the library: :func:`creepgroan.analysis.maps.creep_groan_map` for the
-maps and :func:`creepgroan.simulation.simulate` for a cell's run. Parameter values are
-applied as the command line's ``--set`` overrides, so a bad value raises the same
+The heavy work calls the library: the map's tiles
+(:func:`creepgroan.analysis.maps.compute_tile`, one speed line each, assembled by
+:func:`~creepgroan.analysis.maps.assemble` as :func:`~creepgroan.analysis.maps.creep_groan_map`
+does) run in a pool of ``workers`` local processes kept for the explorer's life, so that a
+recomputation after a parameter change uses every core without starting processes again;
+:func:`creepgroan.simulation.simulate` gives a cell's run. At most ``workers`` tiles are
+queued at a time, so a newer request waits only for the tiles already running.
+:meth:`Explorer.close` ends the workers. Parameter values are applied as the command
+line's ``--set`` overrides, so a bad value raises the same
 :class:`~creepgroan.errors.ParameterError` (and shows the same message) as
 ``creepgroan map MODEL --set section.key=VALUE``.
 """
@@ -12,6 +18,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import multiprocessing
+import os
+import signal
 import threading
 import tomllib
 import warnings
@@ -20,13 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
-from creepgroan.errors import CreepgroanError, ParameterError
+from creepgroan.analysis.maps import MapGrid, MapOptions, assemble, compute_tile, tiles
+from creepgroan.errors import CreepgroanError, ParameterError, WorkLost
 from creepgroan.io.presets import resolve_model
 from creepgroan.models import BrakeModel
 from creepgroan.models.serialize import dump_model
 from creepgroan.signals.spectrum import amplitude_spectrum
 from creepgroan.simulation import simulate
+from creepgroan.solvers.kernels import ensure_compiled
 
 __all__ = ["PARAMETERS", "Explorer", "MapState", "Parameter", "PointRun"]
 
@@ -84,6 +94,12 @@ def _tree(model: BrakeModel) -> dict:
     return tomllib.loads(dump_model(model))
 
 
+def _worker_init() -> None:
+    # The server decides about Ctrl-C (it ends the workers); SIGTERM ends a worker at once.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class Explorer:
     """One model being explored.
 
@@ -99,6 +115,8 @@ class Explorer:
         Points per axis of the first and of the refined map.
     duration : float
         Simulated time of a clicked cell [s].
+    workers : int, optional
+        Processes computing the map (default: all cores); 1 computes it in this process.
     """
 
     def __init__(
@@ -111,6 +129,7 @@ class Explorer:
         fine: int = 36,
         duration: float = 1.0,
         sample_rate: float = 5000.0,
+        workers: int | None = None,
     ) -> None:
         self.reference = model
         self.base = resolve_model(model)
@@ -129,6 +148,13 @@ class Explorer:
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        if workers is not None and (isinstance(workers, bool) or int(workers) != workers):
+            raise ParameterError("workers", f"expected an integer >= 1, got {workers!r}")
+        if workers is not None and workers < 1:
+            raise ParameterError("workers", f"expected an integer >= 1, got {workers!r}")
+        self.workers = int(workers or os.cpu_count() or 1)
+        self._pool = None
+        self._pool_lock = threading.Lock()
 
     # -- parameters ----------------------------------------------------------------------
 
@@ -225,8 +251,90 @@ class Explorer:
             self._thread.join(timeout)
         return self.state
 
+    def close(self) -> None:
+        """Stop the map and end the worker processes (the explorer can start new ones)."""
+        self._stop.set()
+        with self._pool_lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            # Before Python 3.14 (terminate_workers) the executor's process table is the
+            # only handle on its workers; the running tiles are not waited for. Its manager
+            # thread is joined, so that it cannot race the interpreter's exit.
+            table = getattr(pool, "_processes", None) or {}
+            workers = [p for p in table.values() if p.is_alive()]
+            manager = getattr(pool, "_executor_manager_thread", None)
+            for proc in workers:
+                proc.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in workers:
+                proc.join(timeout=5)
+                if proc.is_alive():  # pragma: no cover - a worker ignoring SIGTERM
+                    proc.kill()
+                    proc.join(timeout=5)
+            pool.shutdown(wait=True)
+            if manager is not None:
+                manager.join(timeout=10)
+        self.cancel(timeout=10.0)
+
+    def _executor(self):
+        from concurrent.futures import ProcessPoolExecutor
+
+        with self._pool_lock:
+            if self._pool is None:
+                methods = multiprocessing.get_all_start_methods()
+                ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+                self._pool = ProcessPoolExecutor(
+                    max_workers=self.workers, mp_context=ctx, initializer=_worker_init
+                )
+            return self._pool
+
+    def _tiles(self, model: BrakeModel, grid: MapGrid, options: MapOptions, progress) -> list:
+        """The tiles' results in order; ``progress(done, total)`` after each."""
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        todo = tiles(grid, options)
+        results: dict[int, dict] = {}
+        progress(0, len(todo))
+        if self.workers <= 1:
+            for t in todo:
+                results[t.index] = compute_tile(model, grid, options, t)
+                progress(len(results), len(todo))
+            return [results[t.index] for t in tiles(grid, options)]
+        pool = self._executor()
+        queue = list(todo)
+        running: set = set()
+        try:
+            while queue or running:
+                while queue and len(running) < self.workers:
+                    running.add(pool.submit(compute_tile, model, grid, options, queue.pop(0)))
+                done, running = wait(running, timeout=0.1, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    res = fut.result()
+                    results[int(res["tile"])] = res
+                progress(len(results), len(todo))  # raises _Cancelled for a newer request
+        except BrokenProcessPool:
+            with self._pool_lock:
+                if self._pool is not pool:  # closed while this map ran
+                    raise _Cancelled from None
+                self._pool = None
+            raise WorkLost(
+                "workers", "a map worker process was lost (killed, or out of memory)"
+            ) from None
+        except RuntimeError:
+            if self._pool is not pool:  # closed while this map ran
+                raise _Cancelled from None
+            raise
+        finally:
+            for fut in running:
+                fut.cancel()
+        return [results[t.index] for t in tiles(grid, options)]
+
     def _run(self, gen: int, model: BrakeModel, stop: threading.Event) -> None:
         options = MapOptions(tile_lines=1)
+        if self.workers > 1:
+            # compile (or load) the kernels here once: the forked workers inherit them
+            ensure_compiled(("switch",) if model.friction.set_valued else ("cycles",))
         for stage in ("coarse", "fine"):
             grid = self.grids[stage]
 
@@ -238,7 +346,8 @@ class Explorer:
                         self.state.stage, self.state.done, self.state.total = stage, done, total
 
             try:
-                ds = creep_groan_map(model, grid, options, workers=1, progress=progress)
+                parts = self._tiles(model, grid, options, progress)
+                ds = assemble(model, grid, options, parts)
             except _Cancelled:
                 return
             except CreepgroanError as exc:
