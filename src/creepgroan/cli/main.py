@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import functools
 import importlib
 import importlib.util
@@ -66,6 +67,40 @@ def _add_units_option(parser: argparse.ArgumentParser) -> None:
             help="units of printed values and picture axes: bar|MPa|kPa, rad/s|rpm|km/h "
             "(e.g. MPa,rpm; km/h with the model file's [meta] wheel_radius)",
         )
+
+
+def _add_digits_option(parser: argparse.ArgumentParser) -> None:
+    """``--significant-digits`` on a command's parser (or its subcommands') with ``--out``."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for action in subs:
+        for child in dict.fromkeys(action.choices.values()):
+            _add_digits_option(child)
+    if not subs and "--out" in parser._option_string_actions:
+        parser.add_argument(
+            "--significant-digits",
+            metavar="N",
+            help="NetCDF --out: keep N significant digits of the float variables (lossy, "
+            "CF 1.11 quantization; default: lossless)",
+        )
+
+
+@contextlib.contextmanager
+def _significant_digits(args):
+    """Run with ``--significant-digits`` known to the NetCDF writer."""
+    text = getattr(args, "significant_digits", None)
+    if text is None:
+        yield
+        return
+    from creepgroan.cli._common import integer
+    from creepgroan.io.netcdf import SIGNIFICANT_DIGITS, significant_bits
+
+    digits = integer("--significant-digits", text, minimum=1)
+    significant_bits(digits)  # checks the range
+    token = SIGNIFICANT_DIGITS.set(digits)
+    try:
+        yield
+    finally:
+        SIGNIFICANT_DIGITS.reset(token)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -151,6 +186,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
             command = importlib.import_module(module).add_parser(sub)
             if name not in _NO_UNITS:
                 _add_units_option(command)
+            _add_digits_option(command)
         elif chosen is None:
             sub.add_parser(name, help=summary(name), add_help=False)
     return parser
@@ -187,12 +223,13 @@ def _main(argv: list[str] | None, stray: list[str] | None = None) -> int:
     try:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
-        if args.command in _NO_UNITS:
-            code = int(args.run(args) or 0)
-        else:  # quantities with units become numbers, --units applies to what is shown
-            from creepgroan.cli._args import run_in_units
+        with _significant_digits(args):
+            if args.command in _NO_UNITS:
+                code = int(args.run(args) or 0)
+            else:  # quantities with units become numbers, --units applies to what is shown
+                from creepgroan.cli._args import run_in_units
 
-            code = int(run_in_units(args, argv) or 0)
+                code = int(run_in_units(args, argv) or 0)
         for text in stray:
             print(text, file=sys.stderr)
         return code

@@ -7,7 +7,10 @@
   was made), ``date_created``, ``source`` (the creepgroan version) and the model as TOML
   (``model_toml``) where the result has a model; ``units`` and ``long_name`` on every
   variable; every numeric variable of more than :data:`COMPRESS_MIN` values compressed
-  (gzip with the shuffle filter, losslessly).
+  (the shuffle filter, then gzip at :data:`GZIP_LEVEL`), losslessly unless
+  :data:`SIGNIFICANT_DIGITS` is set (``--significant-digits N``): then the compressed float
+  data variables keep N significant decimal digits (BitRound, with the quantization
+  attributes of CF 1.11, section 8.4; coordinates stay exact).
 * ``.csv``: one table, one column ``name [unit]`` per variable: a time series one row per
   sample, a map in long form (one row per grid point, the coordinates as columns);
   variables on other dimensions are left out and named in the ``#`` header lines, which also
@@ -26,6 +29,7 @@ import contextlib
 import contextvars
 import datetime
 import gc
+import math
 import os
 import re
 import shlex
@@ -182,16 +186,98 @@ def _encodable(ds: xr.Dataset) -> xr.Dataset:
     return out
 
 
+#: Significant decimal digits the NetCDF writer keeps of every compressed float variable
+#: (``None``: all, losslessly); set by ``--significant-digits`` for one command.
+SIGNIFICANT_DIGITS: contextvars.ContextVar[int | None] = contextvars.ContextVar(
+    "creepgroan_significant_digits", default=None
+)
+
+#: gzip level of the NetCDF variables (after the shuffle filter; higher levels gain < 1 %).
+GZIP_LEVEL = 6
+
+#: The quantization container variable (CF 1.11, section 8.4).
+QUANTIZATION_VARIABLE = "quantization_info"
+
+
+def significant_bits(digits: int) -> int:
+    """Mantissa bits that keep ``digits`` significant decimal digits under BitRound.
+
+    Rounding to ``nsb`` bits errs by at most ``2^-(nsb+1)`` relatively, which stays below
+    half a unit of the ``digits``-th digit, ``0.5 10^-digits``, for ``nsb >= digits log2 10``.
+    """
+    if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 15:
+        raise ParameterError(
+            "--significant-digits", f"expected an integer from 1 to 15, got {digits!r}"
+        )
+    return min(52, math.ceil(digits * math.log2(10)))
+
+
+def bitround(values: np.ndarray, nsb: int) -> np.ndarray:
+    """BitRound (Kloewer et al. 2021): round the mantissa to ``nsb`` bits, ties to even.
+
+    The dropped bits become zeros, which the shuffle filter and gzip then store in almost
+    nothing. NaN and infinities pass unchanged; float32 and float64 only.
+    """
+    a = np.array(values, copy=True)
+    kind = {np.dtype(np.float64): (np.uint64, 52), np.dtype(np.float32): (np.uint32, 23)}
+    utype, mbits = kind[a.dtype]
+    drop = mbits - min(nsb, mbits)
+    if drop <= 0:
+        return a
+    bits = a.view(utype)
+    one = utype(1)
+    half_minus_one = utype((1 << (drop - 1)) - 1)
+    mask = ~utype((1 << drop) - 1)
+    keep = np.isfinite(a)
+    odd = (bits >> utype(drop)) & one
+    rounded = (bits + half_minus_one + odd) & mask
+    bits[keep] = rounded[keep]
+    return a
+
+
+def _compressible(var) -> bool:
+    return var.dtype.kind in "fiub" and var.size > COMPRESS_MIN
+
+
+def _quantized(ds: xr.Dataset, digits: int) -> xr.Dataset:
+    """``ds`` with its compressed float data variables (not coordinates) BitRounded, and the
+    CF 1.11 quantization attributes."""
+    nsb = significant_bits(digits)
+    out = ds.copy()
+    done = False
+    for name, var in ds.data_vars.items():
+        if var.dtype.kind == "f" and var.dtype.itemsize in (4, 8) and _compressible(var):
+            attrs = dict(var.attrs)
+            attrs.update({"quantization": QUANTIZATION_VARIABLE, "quantization_nsb": nsb})
+            out[name] = (var.dims, bitround(var.values, nsb), attrs)
+            done = True
+    if done:
+        out[QUANTIZATION_VARIABLE] = (
+            (),
+            np.int8(0),
+            {
+                "algorithm": "bitround",
+                "implementation": f"creepgroan {__version__}",
+                "long_name": f"quantization: {digits} significant decimal digits kept",
+            },
+        )
+        out.attrs["Conventions"] = "CF-1.11"
+    return out
+
+
 def _compression(ds: xr.Dataset) -> dict:
     return {
-        name: {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+        name: {"compression": "gzip", "compression_opts": GZIP_LEVEL, "shuffle": True}
         for name, var in ds.variables.items()
-        if var.dtype.kind in "fiub" and var.size > COMPRESS_MIN
+        if _compressible(var)
     }
 
 
 def _write_nc(ds: xr.Dataset, tmp: str) -> None:
     ds = _encodable(with_provenance(ds))
+    digits = SIGNIFICANT_DIGITS.get()
+    if digits is not None:
+        ds = _quantized(ds, digits)
     ds.to_netcdf(tmp, engine=ENGINE, encoding=_compression(ds))
 
 
