@@ -186,8 +186,10 @@ def test_report_in_headless_chromium_makes_no_request(small, browser, screenshot
         if msg["method"] == "Network.requestWillBeSent":
             urls.append(msg["params"]["request"]["url"])
     assert path.as_uri() in urls, "the performance log missed the page's own request"
-    # the browser's own pages (chrome://) are not the document's
-    remote = [u for u in urls if u.split(":")[0] not in ("file", "data", "chrome")]
+    # the browser's own pages (chrome://, its new-tab page's chrome-untrusted://) are not
+    # the document's
+    own = ("file", "data", "chrome", "chrome-untrusted")
+    remote = [u for u in urls if u.split(":")[0] not in own]
     assert remote == []
 
 
@@ -227,6 +229,52 @@ def test_frf_and_identification_sections_recover_synthetic_truth(tmp_path):
     ident = report.html.split('id="identified"')[1].split("</table>")[0]
     assert "+0.0 %" in ident and "%" not in ident.replace("+0.0 %", "")
     assert 'id="identification-fit"' in report.html
+
+
+def test_identification_runs_from_the_sample_recording_and_brackets_the_truth(tmp_path):
+    """[identification] with a recording runs `identify friction` as the README does on
+    examples/data/rig.csv, a noisy synthetic record of the idealized-brake preset: the
+    report's 95 % intervals of mu_d and mu_s - mu_d hold the preset's values."""
+    import re
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[1] / "examples" / "data"
+    text = (
+        '[model]\nfile = "idealized-brake"\n[identification]\n'
+        f"recording = '{data / 'rig.csv'}'\nchannels = '{data / 'channels.toml'}'\n"
+        'method = "ga"\nmax_evaluations = 60\nwindow = "0:0.05"\nworkers = 1\n'
+        'label = "identified from the rig"\n'
+    )
+    report = build_report(loads_study(text, tmp_path / "s.toml"))
+    assert "identification" in report.sections
+    table = report.html.split('id="identification-estimates"')[1].split("</table>")[0]
+    rows = {}
+    for row in re.findall(r"<tr>(.*?)</tr>", table)[1:]:
+        cells = [re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td[^>]*>.*?</td>", row)]
+        rows[cells[0]] = cells
+    truth = load_preset("idealized-brake").friction
+    for symbol, value in (
+        ("mu_d", truth.mu_dynamic),
+        ("mu_s - mu_d", truth.mu_static - truth.mu_dynamic),
+    ):
+        lo, hi = float(rows[symbol][3]), float(rows[symbol][4])
+        assert lo < value < hi, (symbol, lo, value, hi)
+    assert len(rows) == 5 and 'id="identification-fit"' in report.html
+    assert 'id="identified"' in report.html  # against the study model's law
+
+
+@pytest.mark.parametrize(
+    ("extra", "where"),
+    [
+        ('recording = "nope.csv"\n', "[identification] recording"),
+        ('record = "x.nc"\nmodel = "m.toml"\nmethod = "ga"\n', "[identification] method"),
+    ],
+)
+def test_bad_identification_request_is_located(tmp_path, extra, where):
+    with pytest.raises(ParameterError) as err:
+        loads_study('[model]\nfile = "idealized-brake"\n[identification]\n' + extra,
+                    tmp_path / "s.toml")  # fmt: skip
+    assert where in str(err.value)
 
 
 def test_continuation_section_calls_the_module_where_it_exists(tmp_path, monkeypatch):

@@ -456,12 +456,7 @@ def _frf_section(frf: dict) -> str:
     )
 
 
-def _identification_section(study: Study, model: BrakeModel) -> str:
-    from creepgroan.plot.study import plot_record_against_model
-
-    d = study.identification
-    record = read_record(d["record"], option=f"{study.path}: [identification] record")
-    identified = resolve_model(d["model"])
+def _friction_rows(model: BrakeModel, identified: BrakeModel) -> list[tuple]:
     study_fr = tomllib.loads(dump_model(model)).get("friction", {})
     ident_fr = tomllib.loads(dump_model(identified)).get("friction", {})
     rows = []
@@ -474,6 +469,18 @@ def _identification_section(study: Study, model: BrakeModel) -> str:
         )
         unit = KEY_UNITS[f"friction.{key}"].unit if f"friction.{key}" in KEY_UNITS else ""
         rows.append((key, unit, "-" if a is None else a, "-" if b is None else b, rel))
+    return rows
+
+
+def _identification_section(study: Study, model: BrakeModel) -> str:
+    from creepgroan.plot.study import plot_record_against_model
+
+    d = study.identification
+    if "recording" in d:
+        return _identification_run(study, model)
+    record = read_record(d["record"], option=f"{study.path}: [identification] record")
+    identified = resolve_model(d["model"])
+    rows = _friction_rows(model, identified)
     t = record["time"].values
     duration = float(min(t[-1] - t[0], 2.0))
     fs = float(1.0 / np.median(np.diff(t)))
@@ -487,6 +494,75 @@ def _identification_section(study: Study, model: BrakeModel) -> str:
             plot_record_against_model(record, sim),
             f"record against the {label}",
             "identification-fit",
+        )
+    )
+
+
+def _identification_run(study: Study, model: BrakeModel) -> str:
+    """Run ``creepgroan identify friction`` on the study's ``recording`` (thesis 4.2): the
+    five bristle parameters with their 95 % intervals, the fit picture (Figs. 4.5, 4.8)."""
+    from creepgroan.identify.bristle import identify_bristle, with_budget
+    from creepgroan.io.model_file import loads_model
+
+    d = study.identification
+    where = f"{study.path}: [identification]"
+    if "model" in d:
+        structure = resolve_model(d["model"], d["set"])
+    else:  # the study's model (with its overrides) gives the structure
+        structure = resolve_model(study.model, study.overrides + d["set"])
+    channels = str(d["channels"]) if "channels" in d else None
+    record = read_record(d["recording"], option=f"{where} recording", channels=channels)
+    method = d["method"]
+    if "max_evaluations" in d:
+        method = with_budget(method, d["max_evaluations"])
+    result = identify_bristle(
+        record,
+        structure,
+        method=method,
+        seed=d.get("seed", 0),
+        window=d.get("window"),
+        workers=d.get("workers", 1),
+        progress=False,
+    )
+    label = d.get("label", "identified model")
+    identified = loads_model(result.model_text(), label)
+    estimates = [
+        (
+            e.symbol,
+            e.unit,
+            e.value,
+            e.lower,
+            e.upper,
+            f"+-{100 * e.relative_halfwidth:.2g} %"
+            if math.isfinite(e.relative_halfwidth) and e.relative_halfwidth <= 10
+            else "undetermined",
+            "weak" if e.weakly_determined else "",
+        )
+        for e in result.estimates
+    ]
+    window = d.get("window")
+    if isinstance(window, tuple):
+        window = f"{window[0]:g}:{window[1]:g}"
+    span = f", window {window} s" if window else ""
+    return (
+        f"<p>The bristle law identified from <code>{escape(d['recording'].name)}</code> by "
+        f"minimising W(X) of Eq. 4.2 ({escape(result.method)}, seed {result.seed}, "
+        f"{result.n_evaluations} simulations{escape(span)}; thesis 4.2): estimates with "
+        "Gauss-Newton 95 % intervals.</p>"
+        + table_html(
+            ["parameter", "unit", "estimate", "95 % low", "95 % high", "half-width", "flag"],
+            estimates,
+            "identification-estimates",
+        )
+        + f"<pre>{escape(result.summary())}</pre>"
+        + "<p>Against the study model's friction law:</p>"
+        + table_html(
+            ["key", "unit", "study model", label, "difference"],
+            _friction_rows(model, identified),
+            "identified",
+        )
+        + figure_html(
+            result.plot(), f"identification fit, {d['recording'].name}", "identification-fit"
         )
     )
 

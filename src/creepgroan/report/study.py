@@ -37,7 +37,19 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "points": ("label", "speed", "pressure", "normal_force", "duration", "sample_rate"),
     "bifurcation": ("label", "sweep", "values", "speed", "pressure", "normal_force"),
     "frf": ("file", "modes", "band", "index"),
-    "identification": ("record", "model", "label"),
+    "identification": (
+        "record",
+        "model",
+        "label",
+        "recording",
+        "channels",
+        "method",
+        "seed",
+        "window",
+        "max_evaluations",
+        "workers",
+        "set",
+    ),
     "continuation": None,  # passed to creepgroan.analysis.continuation as it is
 }
 _ARRAYS = ("variants", "points", "bifurcation")
@@ -328,16 +340,7 @@ def loads_study(text: str, path: str | Path = "study.toml") -> Study:
 
     identification = None
     if "identification" in tree:
-        d = dict(tree["identification"])
-        for key in ("record", "model"):
-            if key not in d:
-                raise ParameterError(
-                    _where(name, "identification", key),
-                    "required: the measured record and the identified model file",
-                )
-        d["record"] = _file(base, _where(name, "identification", "record"), d["record"])
-        d["model"] = _model_reference(base, _where(name, "identification", "model"), d["model"])
-        identification = d
+        identification = _identification(base, name, dict(tree["identification"]))
 
     return Study(
         path=path,
@@ -355,6 +358,61 @@ def loads_study(text: str, path: str | Path = "study.toml") -> Study:
         identification=identification,
         continuation=tree.get("continuation"),
     )
+
+
+def _identification(base: Path, name: str, d: dict) -> dict:
+    """``[identification]``: a finished one (``record`` and the identified ``model``) to
+    show, or one to run (``recording`` with the options of ``creepgroan identify friction``;
+    ``model`` then gives the structure, the study's model by default)."""
+
+    def w(key):
+        return _where(name, "identification", key)
+
+    if "recording" in d:
+        if "record" in d:
+            raise ParameterError(w("record"), "give record (a finished one) or recording, not both")
+        d["recording"] = _file(base, w("recording"), d["recording"])
+        if "channels" in d:
+            d["channels"] = _file(base, w("channels"), d["channels"])
+        if "model" in d:
+            d["model"] = _model_reference(base, w("model"), d["model"])
+        d["method"] = _text(w("method"), d.get("method", "cma"))
+        for key in ("seed", "max_evaluations", "workers"):
+            if key in d:
+                v = d[key]
+                low = 0 if key == "seed" else 1
+                if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                    raise ParameterError(w(key), f"expected an integer >= {low}, got {v!r}")
+        if "window" in d:
+            win = d["window"]
+            if isinstance(win, str):
+                d["window"] = win
+            elif isinstance(win, list) and len(win) == 2:
+                lo = _number(w("window"), win[0], nonnegative=True)
+                hi = _number(w("window"), win[1], positive=True)
+                if not hi > lo:
+                    raise ParameterError(w("window"), "needs end > start")
+                d["window"] = (lo, hi)
+            else:
+                raise ParameterError(w("window"), f"expected [start, end] in s, got {win!r}")
+        sets = d.get("set", [])
+        if not isinstance(sets, list) or not all(isinstance(x, str) for x in sets):
+            raise ParameterError(w("set"), 'expected a list of "section.key=value" strings')
+        d["set"] = tuple(sets)
+        return d
+    extra = sorted(k for k in d if k not in ("record", "model", "label"))
+    if extra:
+        raise ParameterError(w(extra[0]), "belongs to an identification to run: give recording")
+    for key in ("record", "model"):
+        if key not in d:
+            raise ParameterError(
+                w(key),
+                "required: the measured record and the identified model file (or a "
+                "recording to identify from)",
+            )
+    d["record"] = _file(base, w("record"), d["record"])
+    d["model"] = _model_reference(base, w("model"), d["model"])
+    return d
 
 
 def load_study(path: str | Path) -> Study:
