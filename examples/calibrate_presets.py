@@ -48,7 +48,8 @@ def run(which: str) -> None:
     start, points_file, free, title = JOBS[which]
     model = cg.resolve_model(start, STARTS.get(which, ()))
     points = read_calibration_points(DATA / points_file)
-    result = calibrate(model, points, free, log=print, max_iterations=25)
+    # the shipped presets keep full leave-one-out refits (the slow, exact variant)
+    result = calibrate(model, points, free, log=print, max_iterations=25, loo_refit=True)
     print(result.summary())
     name = f"{start}-calibrated"
     notes = dict(result.model.notes)
