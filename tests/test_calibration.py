@@ -164,7 +164,7 @@ def test_one_step_leave_one_out_agrees_with_full_refits():
         CalibrationPoint(p.boundary, p.speed, p.load * (1 + 0.02 * e), label=p.label)
         for p, e in zip(points, (1.0, -0.7, 0.4, -1.2), strict=True)
     ]
-    step = calibrate(PRESET, noisy, list(TRUTH))
+    step = calibrate(PRESET, noisy, list(TRUTH), loo_refit=False)
     refit = calibrate(PRESET, noisy, list(TRUTH), loo_refit=True)
     assert np.all(np.isfinite(step.loo_error))
     # left-out errors of a few per cent, alike to a small fraction of themselves

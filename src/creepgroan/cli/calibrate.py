@@ -60,7 +60,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--loo-refit",
         action="store_true",
-        help="leave-one-out by a full refit per point (slow) instead of one Gauss-Newton step",
+        help="leave-one-out by a full refit per point (slow); default: one Gauss-Newton step "
+        "from the fit unless a parameter is weak",
     )
     p.add_argument("--out", metavar="FILE.toml", help="write the calibrated model file")
     p.add_argument("--plot", metavar="FILE.png", help="picture: boundaries, points, residuals")
@@ -125,7 +126,7 @@ def run(args) -> int:
             method=args.method,
             seed=seed,
             leave_one_out=not args.no_loo,
-            loo_refit=args.loo_refit,
+            loo_refit=True if args.loo_refit else None,
             log=lambda line: print(f"... {line}", file=sys.stderr, flush=True),
         )
         print(result.summary())

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from creepgroan.analysis.map_size import check_map_size
 from creepgroan.analysis.maps import MapGrid, MapOptions, assemble, compute_tile, tiles
 from creepgroan.errors import CreepgroanError, ParameterError, WorkLost
 from creepgroan.io.presets import resolve_model
@@ -139,6 +140,8 @@ class Explorer:
             "coarse": MapGrid.linspace((*speed, coarse), (*load, coarse), "pressure"),
             "fine": MapGrid.linspace((*speed, fine), (*load, fine), "pressure"),
         }
+        for grid in self.grids.values():  # the size limits of `creepgroan map`
+            check_map_size(*grid.shape)
         self.duration = float(duration)
         self.sample_rate = float(sample_rate)
         self.model = self.base

@@ -32,11 +32,11 @@ flags rest on the Jacobian alone.
 
 Leave-one-out: each point is left out in turn, the rest refitted from the optimum and the
 left-out point predicted; its relative error is the honest measure of how well the
-calibrated model predicts a point it was not fitted on. The refit is by default one
-Gauss-Newton step from the full fit, ``theta_(-i) = theta - J_(-i)^+ r_(-i)`` with the
-Jacobian of the optimum without row ``i`` (the linearised refit; the left-out point itself
-is evaluated with the full model), and a full Levenberg-Marquardt refit with
-``loo_refit=True``.
+calibrated model predicts a point it was not fitted on. When no parameter is flagged weak
+the refit is one Gauss-Newton step from the full fit, ``theta_(-i) = theta - J_(-i)^+
+r_(-i)`` with the Jacobian of the optimum without row ``i`` (the linearised refit; the
+left-out point itself is evaluated with the full model); with a weak parameter, or with
+``loo_refit=True``, a full Levenberg-Marquardt refit.
 
 This module is part of the numerical core: it never imports matplotlib.
 """
@@ -485,7 +485,7 @@ def calibrate(
     method: str = "lm",
     seed: int | None = None,
     leave_one_out: bool = True,
-    loo_refit: bool = False,
+    loo_refit: bool | None = None,
     max_iterations: int = 15,
     max_generations: int = 15,
     log: Callable[[str], None] | None = None,
@@ -509,9 +509,11 @@ def calibrate(
         Of differential evolution.
     leave_one_out : bool
         Predict each point from the fit without it.
-    loo_refit : bool
-        Leave-one-out by a full refit without each point (slow: a fit per point) instead
-        of one Gauss-Newton step from the full fit.
+    loo_refit : bool, optional
+        Leave-one-out by a full refit without each point (``True``; slow: a fit per point)
+        or by one Gauss-Newton step from the full fit (``False``). Default: the step when
+        no parameter is flagged weak, else the refits (a weak parameter lies in a flat,
+        curved valley where the linearised step is poor).
     max_iterations : int
         Steps of the local method.
     max_generations : int
@@ -574,6 +576,8 @@ def calibrate(
     loo_pred = np.full(n, np.nan)
     if leave_one_out and n - 1 >= k:
         lo, hi = space.theta_bounds
+        if loo_refit is None:
+            loo_refit = bool(weak)
         for i in range(n):
             say(f"leave out {points[i].name}")
             keep = [m for m in range(n) if m != i]
