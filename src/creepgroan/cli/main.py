@@ -70,12 +70,14 @@ def _add_units_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_digits_option(parser: argparse.ArgumentParser) -> None:
-    """``--significant-digits`` on a command's parser (or its subcommands') with ``--out``."""
+    """``--significant-digits`` on a command's parser (or its subcommands') whose ``--out``
+    writes a result file (``FILE.nc``: NetCDF, CSV or MATLAB)."""
     subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     for action in subs:
         for child in dict.fromkeys(action.choices.values()):
             _add_digits_option(child)
-    if not subs and "--out" in parser._option_string_actions:
+    out = parser._option_string_actions.get("--out")
+    if not subs and out is not None and str(out.metavar or "").endswith(".nc"):
         parser.add_argument(
             "--significant-digits",
             metavar="N",
