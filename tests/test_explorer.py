@@ -206,9 +206,9 @@ def test_the_download_is_the_current_model_as_a_model_file(page):
 
 def test_the_map_runs_in_one_worker_process_per_core(server):
     proc, _ = server
-    cores = os.cpu_count() or 1
-    children = _workers(proc, cores)
-    assert len(children) == (cores if cores > 1 else 0)
+    expected = min(os.cpu_count() or 1, 14)  # at most one per speed line of the 14 x 14 map
+    children = _workers(proc, expected)
+    assert len(children) == (expected if expected > 1 else 0)
 
 
 def test_sigterm_ends_the_server_cleanly(server):

@@ -117,7 +117,8 @@ class Explorer:
     duration : float
         Simulated time of a clicked cell [s].
     workers : int, optional
-        Processes computing the map (default: all cores); 1 computes it in this process.
+        Processes computing the map (default: all cores, at most one per speed line of
+        the refined map); 1 computes it in this process.
     """
 
     def __init__(
@@ -155,7 +156,8 @@ class Explorer:
             raise ParameterError("workers", f"expected an integer >= 1, got {workers!r}")
         if workers is not None and workers < 1:
             raise ParameterError("workers", f"expected an integer >= 1, got {workers!r}")
-        self.workers = int(workers or os.cpu_count() or 1)
+        # no more processes than speed lines of the refined map (its tiles)
+        self.workers = min(int(workers or os.cpu_count() or 1), len(self.grids["fine"].speeds))
         self._pool = None
         self._pool_lock = threading.Lock()
 
