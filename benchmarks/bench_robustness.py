@@ -14,6 +14,10 @@ ranges of two parameters (mu_static - mu_dynamic +-30 %, shaft damping 2 to 2.5 
 Saltelli's design with d = 2 computes ``n (d + 2)`` maps, so ``n = maps / 4``. The three
 results are checked to be bitwise identical (the result does not depend on the scheduling).
 
+Besides the wall time each line gives the CPU seconds of this process and its worker
+processes together, per sample map: a number that other work on the machine hardly
+changes (the wall time on a busy machine does), and the load average before and after.
+
 Usage: ``python benchmarks/bench_robustness.py [--maps 256] [--n 40]``
 """
 
@@ -22,6 +26,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import time
 
 import numpy as np
@@ -32,19 +37,30 @@ from creepgroan.analysis.robustness import Distribution, Scatter, groan_robustne
 from creepgroan.solvers.kernels import ensure_compiled
 
 SCATTER = (
-    Scatter("friction.mu_difference", Distribution("uniform", (0.0063, 0.0117))),
-    Scatter("shaft.damping", Distribution("uniform", (2.0, 2.5))),
+    Scatter("friction.mu_difference", Distribution("uniform", (0.0063, 0.0117)), units="1"),
+    Scatter("shaft.damping", Distribution("uniform", (2.0, 2.5)), units="N*m*s"),
 )
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished child processes."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _load() -> str:
+    return "/".join(f"{x:.1f}" for x in os.getloadavg())
+
+
 def _run(model, grid, n, **kw):
-    t = time.perf_counter()
+    load, c, t = _load(), _cpu(), time.perf_counter()
     ds = groan_robustness(model, SCATTER, grid, n, seed=1, **kw).to_dataset()
-    return time.perf_counter() - t, ds
+    return time.perf_counter() - t, _cpu() - c, load, ds
 
 
 def _same(a, b) -> bool:
-    return all(
+    return list(a.data_vars) == list(b.data_vars) and all(
         np.asarray(a[k].values).tobytes() == np.asarray(b[k].values).tobytes() for k in a.data_vars
     )
 
@@ -59,17 +75,30 @@ def main() -> None:
     grid = MapGrid.linspace((0.05, 1.0, args.n), (0.5, 12.0, args.n), "pressure")
     ensure_compiled(("cycles",))
     print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, "
-        f"load average {os.getloadavg()[0]:.1f}; python {platform.python_version()}"
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, load average (1/5/15 min) "
+        f"{_load()}; python {platform.python_version()}"
     )
-    print(f"study: {n * (len(SCATTER) + 2)} sample maps of {args.n} x {args.n} cells")
-    t1, ds1 = _run(model, grid, n, workers=1)
-    print(f"1 local process        : {t1:8.1f} s  ({t1 / ds1.attrs['sample_maps']:.2f} s/map)")
-    t2, ds2 = _run(model, grid, n, workers=2)
-    print(f"2 local processes      : {t2:8.1f} s  ratio {t1 / t2:.2f}")
-    t3, ds3 = _run(model, grid, n, workers=2, scheduler="local")
-    print(f"LocalCluster, 2 workers: {t3:8.1f} s  ratio {t1 / t3:.2f}")
-    print(f"bitwise identical: {_same(ds1, ds2) and _same(ds1, ds3)}")
+    maps = n * (len(SCATTER) + 2)
+    print(f"study: {maps} sample maps of {args.n} x {args.n} cells")
+    start = time.perf_counter()
+    results, baseline = [], None
+    for label, kw in (
+        ("1 local process        ", {"workers": 1}),
+        ("2 local processes      ", {"workers": 2}),
+        ("LocalCluster, 2 workers", {"workers": 2, "scheduler": "local"}),
+    ):
+        wall, cpu, load, ds = _run(model, grid, n, **kw)
+        results.append(ds)
+        baseline = baseline or wall
+        ratio = "baseline  " if len(results) == 1 else f"ratio {baseline / wall:4.2f}"
+        print(
+            f"{label}: {wall:8.1f} s  {ratio}  ({wall / maps:.2f} s/map; CPU {cpu / maps:.2f} "
+            f"s/map; load average before {load})",
+            flush=True,
+        )
+    same = _same(results[0], results[1]) and _same(results[0], results[2])
+    print(f"bitwise identical: {same}")
+    print(f"total {time.perf_counter() - start:.0f} s; load average after {_load()}")
 
 
 if __name__ == "__main__":

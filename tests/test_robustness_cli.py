@@ -28,6 +28,7 @@ PATIENCE = 300.0
 def test_distributions_take_model_file_units():
     s = parse_scatter("shaft.damping=uniform:2 N*m*s:2.5 N*m*s")
     assert s.key == "shaft.damping" and s.distribution.params == (2.0, 2.5)
+    assert s.units == "N*m*s"
     s = parse_scatter("friction.stribeck_velocity=truncnormal:25 mm/s:2 mm/s:20 mm/s:30 mm/s")
     assert np.allclose(s.distribution.params, (0.025, 0.002, 0.02, 0.03))
     s = parse_scatter("modes[2].alpha=lognormal:0.13:0.1")
@@ -55,6 +56,12 @@ def test_a_small_study_of_the_real_brake_writes_its_dataset_and_picture(tmp_path
     assert np.all((lo <= ds.p_groan.values) & (ds.p_groan.values <= hi))
     assert (tmp_path / "r.png").stat().st_size > 10_000
     assert not (tmp_path / "r.nc.samples").exists()
+    # each parameter's samples in its own units (CF: one unit per variable), in range
+    velocity = ds.sample_friction_stribeck_velocity
+    assert velocity.attrs["units"] == "m/s" and velocity.attrs["nominal_value"] == 0.0547
+    assert np.all((0.04376 <= velocity.values) & (velocity.values <= 0.06564))
+    assert ds.sample_friction_mu_difference.attrs["units"] == "1"
+    assert list(ds.parameter_units.values) == ["1", "m/s"]
 
 
 # -- process hygiene -------------------------------------------------------------------------

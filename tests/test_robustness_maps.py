@@ -101,3 +101,23 @@ def test_the_result_is_bitwise_the_same_on_one_worker_and_after_resuming(ideal, 
     for name, var in ds.data_vars.items():
         a, b = np.asarray(var.values), np.asarray(again[name].values)
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+@pytest.mark.filterwarnings("ignore::ResourceWarning")
+@pytest.mark.filterwarnings("ignore:Port:UserWarning")
+def test_a_dask_cluster_gives_bitwise_the_local_processes_result(ideal, one_parameter):
+    distributed = pytest.importorskip("distributed")
+    ds, _ = one_parameter  # two local worker processes
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+        host="127.0.0.1", dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        remote = groan_robustness(
+            ideal, [Scatter("shaft.damping", DAMPING)], CELLS, N, seed=5,
+            scheduler=cluster.scheduler_address,
+        ).to_dataset()  # fmt: skip
+    assert list(remote.data_vars) == list(ds.data_vars)
+    for name, var in ds.data_vars.items():
+        a, b = np.asarray(var.values), np.asarray(remote[name].values)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name

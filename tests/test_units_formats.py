@@ -255,6 +255,12 @@ COMMAND_OUTPUTS = [
         "--at speed=0.2 --out {out}",
         True,
     ),
+    (
+        "robustness idealized-brake --speed 0.1:0.5:3 --pressure 1:9:3 --samples 2 "
+        "--scatter 'shaft.damping=uniform:2:2.5' --scatter friction.mu_difference=normal:0.009:0 "
+        "--workers 1 --out {out}",
+        True,
+    ),
 ]
 
 

@@ -3,6 +3,11 @@
 ``address`` is a scheduler (``tcp://host:port``) or ``"local"``: a cluster of worker
 processes started here, on the loopback interface only (scheduler and dashboard bind
 to 127.0.0.1), and closed again when the map ends, however it ends.
+
+The local cluster's workers run one task at a time (one thread each: a task keeps a core
+busy and holds the interpreter lock inside the compiled kernels) and without Dask's
+statistical profiler (:data:`LOCAL_WORKER_CONFIG`), which samples the running task's
+stack every few milliseconds for the dashboard, of no use for these tasks.
 """
 
 from __future__ import annotations
@@ -16,20 +21,27 @@ from creepgroan.errors import ParameterError, WorkLost
 #: Seconds allowed to reach a scheduler.
 CONNECT_TIMEOUT = 10.0
 
+#: Dask settings of the local cluster's workers (a standing cluster takes them from its
+#: own configuration, e.g. ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
 
 def _connect(address: str, workers: int):
     from distributed import Client
 
     if address == "local":
+        import dask
         from distributed import LocalCluster
 
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-        )
+        # The nannies hand the configuration in force to the worker processes they start.
+        with dask.config.set(LOCAL_WORKER_CONFIG):
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",
+            )
         try:
             return Client(cluster, timeout=CONNECT_TIMEOUT), cluster
         except BaseException:

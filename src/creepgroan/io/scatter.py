@@ -12,7 +12,7 @@ __all__ = ["parse_scatter"]
 
 
 def parse_scatter(text: str) -> Scatter:
-    """``KEY=KIND:A:B...`` as ``--scatter`` takes it -> :class:`Scatter`.
+    """``KEY=KIND:A:B...`` as ``--scatter`` takes it -> :class:`Scatter` (with its units).
 
     Each number is in the key's model-file unit (:data:`~creepgroan.io.units.KEY_UNITS`) or
     carries its own (``"uniform:2 N*m*s:2.5 N*m*s"``); ``lognormal``'s SIGMA is a plain
@@ -52,6 +52,8 @@ def parse_scatter(text: str) -> Scatter:
         for f, name in zip(fields, names, strict=True)
     ]
     try:
-        return Scatter(key, Distribution(kind, tuple(values)))
+        return Scatter(
+            key, Distribution(kind, tuple(values)), units=spec.unit or "1", what=spec.what
+        )
     except ParameterError as exc:
         raise ParameterError(f"--scatter {key}", exc.what) from None

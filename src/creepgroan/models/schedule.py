@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,17 @@ class Schedule:
     values: tuple[float, ...]
 
     def __post_init__(self) -> None:
+        t, v = self.times, self.values
+        if (
+            type(t) is tuple
+            and type(v) is tuple
+            and len(t) == len(v) == 1
+            and type(t[0]) is float
+            and type(v[0]) is float
+            and math.isfinite(t[0])
+            and math.isfinite(v[0])
+        ):
+            return  # a constant already in the stored form (the maps build many)
         t = finite_array("schedule.times", self.times)
         v = finite_array("schedule.values", self.values)
         if t.size == 0 or t.size != v.size:

@@ -23,7 +23,7 @@ from creepgroan.analysis.robustness.estimators import (
     sobol_indices,
     sobol_interval,
 )
-from creepgroan.analysis.robustness.result import RobustnessResult
+from creepgroan.analysis.robustness.result import RobustnessResult, sample_variable
 from creepgroan.analysis.robustness.samples import (
     SampleTask,
     compute_sample,
@@ -50,6 +50,7 @@ __all__ = [
     "groan_robustness",
     "nominal_value",
     "saltelli_design",
+    "sample_variable",
     "sobol_indices",
     "sobol_interval",
     "with_values",

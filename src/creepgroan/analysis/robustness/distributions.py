@@ -148,10 +148,27 @@ class Distribution:
 
 @dataclass(frozen=True)
 class Scatter:
-    """A model-file key and the distribution of its value (in the key's model-file unit)."""
+    """A model-file key and the distribution of its value (in the key's model-file unit).
+
+    Parameters
+    ----------
+    key : str
+        ``SECTION.KEY`` as ``--set`` takes it, or a key of :data:`DERIVED_KEYS`.
+    distribution : Distribution
+        In the key's model-file unit.
+    units : str, optional
+        That unit as a UDUNITS string (``"N*m*s"``, ``"m/s"``, ``"1"``), written on the
+        result's variables of this parameter. :func:`creepgroan.io.scatter.parse_scatter`
+        fills it from the model-file unit table; None: not known (those variables then
+        carry no ``units``).
+    what : str
+        What the quantity is, in words (``"a torsional damping"``), for long names.
+    """
 
     key: str
     distribution: Distribution
+    units: str | None = None
+    what: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.key, str) or "." not in self.key:
@@ -165,6 +182,8 @@ class Scatter:
             )
         if not isinstance(self.distribution, Distribution):
             raise ParameterError(f"scatter {self.key}", "needs a Distribution")
+        if self.units is not None and not isinstance(self.units, str):
+            raise ParameterError(f"scatter {self.key}", "units must be a string or None")
 
 
 @dataclass(frozen=True)

@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
-__all__ = ["RobustnessResult"]
+__all__ = ["RobustnessResult", "sample_variable"]
+
+
+def sample_variable(key: str) -> str:
+    """The name of the variable holding the samples of the scattered ``key``
+    (``shaft.damping`` -> ``sample_shaft_damping``, ``modes[2].alpha`` ->
+    ``sample_modes_2_alpha``)."""
+    return "sample_" + re.sub(r"[^A-Za-z0-9]+", "_", key).strip("_")
 
 
 @dataclass(frozen=True)
@@ -20,8 +28,10 @@ class RobustnessResult:
         dims ``speed`` [rad/s] and ``pressure`` [bar] (or ``normal_force`` [N]),
         ``parameter``, ``quantile``, ``bound`` and ``sample``: ``p_region_1`` ... ``_4``,
         ``p_groan``, ``p_history`` with their ``*_ci`` intervals, the quantiles of the
-        critical curves (``omega_c23``, ``omega_c12``, ``p_c23``, ``p_c12``) and the
-        first-order (``s1_*``) and total (``st_*``) Sobol indices.
+        critical curves (``omega_c23``, ``omega_c12``, ``p_c23``, ``p_c12``), the
+        first-order (``s1_*``) and total (``st_*``) Sobol indices, and per parameter its
+        samples (:func:`sample_variable`, in the parameter's units; the attributes
+        ``nominal_value`` and ``distribution``).
     """
 
     dataset: xr.Dataset
@@ -55,10 +65,12 @@ class RobustnessResult:
             f"({n * (d + 2)} samples, {a['sample_maps']} distinct maps of "
             f"{ds.sizes['speed']} x {ds.sizes[load]} cells), seed {a['seed']}"
         ]
-        for key, dist, nom in zip(
-            ds.parameter.values, ds.distribution.values, ds.nominal.values, strict=True
-        ):
-            lines.append(f"  {key} ~ {dist}   (model: {nom:.6g})")
+        for key, dist in zip(ds.parameter.values, ds.distribution.values, strict=True):
+            var = ds[sample_variable(str(key))]
+            unit = var.attrs.get("units", "")
+            unit = "" if unit in ("", "1") else f" [{unit}]"
+            nom = float(var.attrs.get("nominal_value", np.nan))
+            lines.append(f"  {key}{unit} ~ {dist}   (model: {nom:.6g})")
         p = ds.p_groan.values
         fin = np.isfinite(p)
         cells = int(fin.sum())

@@ -34,7 +34,7 @@ from creepgroan.analysis.robustness.estimators import (
     sobol_indices,
     sobol_interval,
 )
-from creepgroan.analysis.robustness.result import RobustnessResult
+from creepgroan.analysis.robustness.result import RobustnessResult, sample_variable
 from creepgroan.analysis.robustness.samples import (
     SampleTask,
     nominal_value,
@@ -309,9 +309,23 @@ def _dataset(
         i1, it = sobol_indices(*_split(x, n, d))
         data[f"s1_{name}_ref"] = (("parameter",), i1, {"units": "1"})
         data[f"st_{name}_ref"] = (("parameter",), it, {"units": "1"})
-    data["sample_value"] = (("sample", "parameter"), np.concatenate([design.a, design.b]), {})
-    data["distribution"] = (("parameter",), np.array([s.distribution.text for s in scatter]), {})
-    data["nominal"] = (("parameter",), np.array([nominal_value(model, k) for k in keys]), {})
+    # One variable per parameter: each in its own units (CF: one unit per variable).
+    values = np.concatenate([design.a, design.b])
+    for i, s in enumerate(scatter):
+        attrs = {
+            "long_name": f"sampled {s.key}" + (f", {s.what}" if s.what else ""),
+            "parameter": s.key,
+            "distribution": s.distribution.text,
+            "nominal_value": nominal_value(model, s.key),
+        }
+        if s.units is not None:
+            attrs["units"] = s.units
+        data[sample_variable(s.key)] = (("sample",), values[:, i], attrs)
+    data["distribution"] = (
+        ("parameter",),
+        np.array([s.distribution.text for s in scatter]),
+        {"units": "1", "long_name": "distribution of each parameter (in its units)"},
+    )
     failures = sorted(
         {str(x) for r in results.values() for x in np.asarray(r["failure"]).ravel() if str(x)}
     )
@@ -320,7 +334,21 @@ def _dataset(
         coords={
             "speed": ("speed", np.asarray(grid.speeds), {"units": "rad/s"}),
             load: (load, loads, {"units": unit, "long_name": load.replace("_", " ")}),
-            "parameter": ("parameter", np.array(keys)),
+            "parameter": (
+                "parameter",
+                np.array(keys),
+                {"units": "1", "long_name": "scattered model-file key"},
+            ),
+            "parameter_units": (
+                "parameter",
+                np.array([s.units or "" for s in scatter]),
+                {"units": "1", "long_name": "units of each parameter's values"},
+            ),
+            "parameter_variable": (
+                "parameter",
+                np.array([sample_variable(k) for k in keys]),
+                {"units": "1", "long_name": "the variable holding each parameter's samples"},
+            ),
             "quantile": ("quantile", np.asarray(QUANTILES), {"units": "1"}),
             "bound": ("bound", np.array(["lower", "upper"])),
             "sample": ("sample", np.arange(2 * n)),
