@@ -5,9 +5,12 @@ processes started here, on the loopback interface only (scheduler and dashboard 
 to 127.0.0.1), and closed again when the map ends, however it ends.
 
 The local cluster's workers run one task at a time (one thread each: a task keeps a core
-busy and holds the interpreter lock inside the compiled kernels) and without Dask's
-statistical profiler (:data:`LOCAL_WORKER_CONFIG`), which samples the running task's
-stack every few milliseconds for the dashboard, of no use for these tasks.
+busy and holds the interpreter lock inside the compiled kernels). Its housekeeping is
+slowed down (:data:`LOCAL_CLUSTER_CONFIG`): left at Dask's defaults, the event-loop checks,
+the memory and system monitors, work stealing and the statistical profiler (for the
+dashboard) of an idle two-worker cluster keep about a tenth of a core busy, time taken from
+the tasks on a small machine; each task here is a whole sample map or map tile (seconds),
+so nothing is lost by looking less often.
 """
 
 from __future__ import annotations
@@ -21,9 +24,16 @@ from creepgroan.errors import ParameterError, WorkLost
 #: Seconds allowed to reach a scheduler.
 CONNECT_TIMEOUT = 10.0
 
-#: Dask settings of the local cluster's workers (a standing cluster takes them from its
-#: own configuration, e.g. ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``).
-LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+#: Dask settings of the local cluster (its scheduler and nannies here, its workers through
+#: the nannies); a standing cluster takes them from its own configuration, e.g.
+#: ``DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL=1s`` in its environment.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing-interval": "1s",
+}
 
 
 def _connect(address: str, workers: int):
@@ -34,7 +44,7 @@ def _connect(address: str, workers: int):
         from distributed import LocalCluster
 
         # The nannies hand the configuration in force to the worker processes they start.
-        with dask.config.set(LOCAL_WORKER_CONFIG):
+        with dask.config.set(LOCAL_CLUSTER_CONFIG):
             cluster = LocalCluster(
                 n_workers=workers,
                 threads_per_worker=1,

@@ -67,10 +67,10 @@ class RobustnessResult:
         ]
         for key, dist in zip(ds.parameter.values, ds.distribution.values, strict=True):
             var = ds[sample_variable(str(key))]
-            unit = var.attrs.get("units", "")
-            unit = "" if unit in ("", "1") else f" [{unit}]"
+            shown = var.attrs.get("units", "")
+            shown = "" if shown in ("", "1") else f" [{shown}]"
             nom = float(var.attrs.get("nominal_value", np.nan))
-            lines.append(f"  {key}{unit} ~ {dist}   (model: {nom:.6g})")
+            lines.append(f"  {key}{shown} ~ {dist}   (model: {nom:.6g})")
         p = ds.p_groan.values
         fin = np.isfinite(p)
         cells = int(fin.sum())

@@ -119,7 +119,7 @@ def groan_robustness(
     for s in scatter:
         instance("scatter", s, Scatter, "Scatter(key, Distribution(...)) items")
     keys = tuple(s.key for s in scatter)
-    if len(set(keys)) != len(keys):
+    if len(set(keys)) != len(keys) or len({sample_variable(k) for k in keys}) != len(keys):
         raise ParameterError("scatter", "each key may be scattered once")
     if method not in METHODS:
         raise ParameterError("method", f"unknown {method!r}; allowed: {', '.join(METHODS)}")
