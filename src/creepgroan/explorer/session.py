@@ -24,6 +24,8 @@ import signal
 import threading
 import tomllib
 import warnings
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
@@ -282,8 +284,6 @@ class Explorer:
         self.cancel(timeout=10.0)
 
     def _executor(self):
-        from concurrent.futures import ProcessPoolExecutor
-
         with self._pool_lock:
             if self._pool is None:
                 methods = multiprocessing.get_all_start_methods()
@@ -295,9 +295,6 @@ class Explorer:
 
     def _tiles(self, model: BrakeModel, grid: MapGrid, options: MapOptions, progress) -> list:
         """The tiles' results in order; ``progress(done, total)`` after each."""
-        from concurrent.futures import FIRST_COMPLETED, wait
-        from concurrent.futures.process import BrokenProcessPool
-
         todo = tiles(grid, options)
         results: dict[int, dict] = {}
         progress(0, len(todo))

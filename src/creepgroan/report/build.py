@@ -29,10 +29,12 @@ from creepgroan.analysis.limit_cycle import REGION_NAMES
 from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map, tiles
 from creepgroan.errors import ParameterError
 from creepgroan.identify.boundaries import model_boundary
+from creepgroan.identify.bristle import identify_bristle, with_budget
 from creepgroan.identify.frf import to_velocity
 from creepgroan.identify.modal_reduction import fit_frf
 from creepgroan.io.calibration_points import CalibrationPoint, read_calibration_points
 from creepgroan.io.frf_files import read_frf
+from creepgroan.io.model_file import loads_model
 from creepgroan.io.presets import resolve_model
 from creepgroan.io.records import read_record
 from creepgroan.io.units import KEY_UNITS
@@ -501,9 +503,6 @@ def _identification_section(study: Study, model: BrakeModel) -> str:
 def _identification_run(study: Study, model: BrakeModel) -> str:
     """Run ``creepgroan identify friction`` on the study's ``recording`` (thesis 4.2): the
     five bristle parameters with their 95 % intervals, the fit picture (Figs. 4.5, 4.8)."""
-    from creepgroan.identify.bristle import identify_bristle, with_budget
-    from creepgroan.io.model_file import loads_model
-
     d = study.identification
     where = f"{study.path}: [identification]"
     if "model" in d:

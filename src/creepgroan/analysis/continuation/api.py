@@ -10,6 +10,7 @@ import numpy as np
 from creepgroan.analysis.continuation.driver import ContinuationSettings, continue_orbits
 from creepgroan.analysis.continuation.family import Family
 from creepgroan.analysis.continuation.result import Branch
+from creepgroan.analysis.continuation.switch_family import switch_continuation
 from creepgroan.errors import ParameterError
 from creepgroan.models import BrakeModel
 
@@ -67,8 +68,6 @@ def continuation(
         raise ParameterError(f"--{parameter.replace('_', '-')}", "must be >= 0")
     t0 = time.perf_counter()
     if model.friction.set_valued:
-        from creepgroan.analysis.continuation.switch_family import switch_continuation
-
         fam = Family.of(model, parameter, speed=speed, pressure=pressure,
                         normal_force=normal_force, set_valued=True)  # fmt: skip
         return switch_continuation(model, fam, lo, hi, settings, progress)

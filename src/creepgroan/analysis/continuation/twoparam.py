@@ -456,6 +456,12 @@ def boundary_curve(
     """
     if boundary not in BOUNDARIES:
         raise ParameterError("--boundary", f"must be I/II or II/III, got {boundary!r}")
+    if model.friction.set_valued:
+        raise ParameterError(
+            "--boundary",
+            f"the boundary curves need a smooth friction law (bristle, Dahl, ...), got "
+            f"{model.friction.name!r}; a map gives the boundaries of a set-valued law",
+        )
     if pressure is not None or normal_force is not None:
         raise ParameterError("--at", "the boundary's load is the unknown: hold nothing")
     if not 0 < speed_lo < speed_hi or not math.isfinite(speed_hi):
