@@ -145,7 +145,7 @@ def test_set_valued_law_is_refused_by_the_boundary_curves():
     from creepgroan.analysis.continuation import boundary_curve
 
     model = resolve_model("idealized-brake-coulomb")
-    with pytest.raises(ParameterError, match=r"smooth friction law|no I/II boundary"):
+    with pytest.raises(ParameterError, match="smooth friction law"):
         boundary_curve(model, "I/II", 0.1, 0.3, points=2)
 
 

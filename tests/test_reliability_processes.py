@@ -263,3 +263,23 @@ def test_a_local_cluster_binds_to_the_loopback_interface(monkeypatch):
     assert seen["host"] == "127.0.0.1"
     assert seen["dashboard_address"].startswith("127.0.0.1:")
     assert seen["n_workers"] == 2
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
+    # `creepgroan ... | head`: the pipe closes before the command prints; that is not an
+    # output-file problem (no "error: output: cannot write" line); no temporary is left,
+    # and a result file left is complete (continuation prints while its outputs are open).
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "creepgroan.cli.main", "continuation", "idealized-brake-coulomb",
+         "--speed", "0.1:0.3", "--at", "pressure=3", "--out", "x.nc"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    with proc:
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=120) == 141, err
+    assert "error" not in err and "Traceback" not in err, err
+    left = {p.name for p in tmp_path.iterdir()}
+    assert left <= {"x.nc"}, left
+    if left:
+        assert read_netcdf(tmp_path / "x.nc")["period"].size > 0

@@ -212,7 +212,9 @@ class Outputs:
                     self.rollback()
                     raise error from None
                 return False
-            error = self._as_error(exc) if isinstance(exc, OSError) else None
+            # a reader gone away (`| head`) is not a file problem: main() ends quietly
+            io_error = isinstance(exc, OSError) and not isinstance(exc, BrokenPipeError)
+            error = self._as_error(exc) if io_error else None
             self.rollback()
             if error is not None:
                 raise error from None
