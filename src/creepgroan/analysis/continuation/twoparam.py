@@ -468,8 +468,9 @@ def boundary_curve(
     lo, hi = load_range or _load_range(model, kind)
     plane = _Plane(model, kind)
     max_dw = (speed_hi - speed_lo) / (points - 1)
+    first = plane.family(speed_lo)  # refuses a set-valued law
     try:
-        p_h = hopf_parameter(plane.family(speed_lo), lo, hi, scan=96)
+        p_h = hopf_parameter(first, lo, hi, scan=96)
     except (ParameterError, SolverError):
         p_h = None
     none = ParameterError(
