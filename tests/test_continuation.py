@@ -172,7 +172,7 @@ def test_boundary_curves_are_the_hopf_roots_and_the_bisected_cycle_boundary(one_
     for curve in (i_ii, ii_iii):
         assert curve.speed[0] == pytest.approx(0.15, rel=1e-12)
         assert curve.speed[-1] == pytest.approx(0.3, rel=1e-9)
-        assert np.all(np.diff(curve.speed) <= 0.075 * (1 + 1e-9))
+        assert np.all(np.diff(curve.speed) <= 1.1 * 0.075)
     for w, p23 in zip(ii_iii.speed, ii_iii.load, strict=True):
         assert abs(p23 * area / critical_normal_force(one_dof, w) - 1) < 1e-9
     p12 = i_ii.load[-1]
@@ -346,3 +346,30 @@ def test_trivial_multiplier_and_stability_of_the_real_brake_across_the_fold():
     # the I/II boundary of plain simulations from stick, bisected once to 1e-3 (1.8285 bar;
     # a measured number, not computed here: a regression guard against independent truth)
     assert abs(b.first("fold") / 1.8285 - 1) < 5e-3
+
+
+def test_the_curve_continuation_passes_a_turning_point_in_the_speed():
+    # the pseudo-arclength driver of the boundary curves on the unit circle, "speed" x:
+    # from theta = -2.5 rad towards larger x, through the turning point x = 1, back to
+    # the lower bound x = -0.85 on the upper half (a natural-parameter continuation in x
+    # would stop at the turning point)
+    from creepgroan.analysis.continuation.twoparam import _arclength_curve
+
+    def solve(u_pred, row, target, u_prev):
+        u = u_pred.copy()
+        for _ in range(20):
+            res = np.array([u @ u - 1.0, row @ u - target])
+            du = np.linalg.solve(np.vstack([2 * u, row]), -res)
+            u = u + du
+            if np.max(np.abs(du)) < 1e-14:
+                return u, np.array([-u[1], u[0]]), None
+        return None
+
+    u0 = np.array([math.cos(-2.5), math.sin(-2.5)])
+    t0 = np.array([-u0[1], u0[0]])
+    pts = _arclength_curve((u0, t0, None), t0, solve, 0, -0.85, 2.0, 0.05, 400)
+    xy = np.array([u for u, _ in pts])
+    assert np.allclose(np.hypot(xy[:, 0], xy[:, 1]), 1.0, atol=1e-12)
+    assert xy[:, 0].max() > 1 - 2e-3  # passed the turning point
+    assert xy[-1, 0] == pytest.approx(-0.85, abs=1e-12) and xy[-1, 1] > 0
+    assert np.all(np.abs(np.diff(xy[:, 0])) <= 1.5 * 0.05)  # about the requested spacing

@@ -25,10 +25,10 @@ back in either parameter:
   corrector (a chord iteration) while that contracts fast, else computed anew.
 
 Each step predicts along the curve's unit tangent and corrects with the arclength
-condition (Keller); the step advances the speed by at most the requested spacing and
-is halved after a failed correction. The first point, at the lower speed, is the
-eigenvalue root (II/III) or the fold of the one-parameter branch from the Hopf point
-corrected onto the extended system (I/II).
+condition (Keller); the step is sized to advance the speed by the requested spacing
+along the tangent and is halved after a failed correction. The first point, at the
+lower speed, is the eigenvalue root (II/III) or the fold of the one-parameter branch
+from the Hopf point corrected onto the extended system (I/II).
 """
 
 from __future__ import annotations
@@ -190,7 +190,7 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
             break
         x, t = x_new, t_new
         out.append((x, data_new))
-        # at most max_dw in speed per step, at most 4 max_dw along the curve
+        # about max_dw in speed per step (along the tangent), at most 4 max_dw along the curve
         ds = min(1.5 * ds, max_dw / max(abs(t[w_index]), 1e-3), 4 * max_dw)
     return out
 
@@ -445,8 +445,9 @@ def boundary_curve(
     speed_lo, speed_hi : float
         [rad/s], ``0 < speed_lo < speed_hi``.
     points : int
-        The curve's steps advance the speed by at most ``(speed_hi - speed_lo) /
-        (points - 1)``: at least that many points (more where the curve bends).
+        Each step is sized to advance the speed by ``(speed_hi - speed_lo) /
+        (points - 1)`` along the tangent (shorter where the curve bends): about that
+        many points.
     pressure, normal_force : float, optional
         Not used (the load is the curve's unknown); accepted so that a held value is
         refused with a clear message.
