@@ -16,6 +16,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -227,16 +228,15 @@ def lab_files() -> dict[str, bytes]:
     return out
 
 
-@st.composite
-def damage(draw, size: int):
-    how = draw(st.sampled_from(["truncate", "flip", "zero-tail", "junk-insert"]))
-    if how == "truncate":
-        return how, draw(st.integers(0, max(size - 1, 0))), b""
-    if how == "flip":
-        return how, draw(st.integers(0, max(size - 1, 0))), draw(st.binary(min_size=1, max_size=16))
-    if how == "zero-tail":
-        return how, draw(st.integers(0, max(size - 1, 0))), b""
-    return how, draw(st.integers(0, size)), draw(st.binary(min_size=1, max_size=64))
+DAMAGES = ("truncate", "flip", "zero-tail", "junk-insert")
+
+
+def _damage(rng: np.random.Generator, how: str, size: int) -> tuple[int, bytes]:
+    """Where the damage starts and the bytes it writes (none for a cut or zeroed tail)."""
+    if how == "junk-insert":
+        return int(rng.integers(0, size + 1)), rng.bytes(int(rng.integers(1, 65)))
+    at = int(rng.integers(0, max(size, 1)))
+    return at, rng.bytes(int(rng.integers(1, 17))) if how == "flip" else b""
 
 
 def _damaged(data: bytes, how: str, at: int, junk: bytes) -> bytes:
@@ -249,14 +249,23 @@ def _damaged(data: bytes, how: str, at: int, junk: bytes) -> bytes:
     return data[:at] + junk + data[at:]
 
 
-@settings(FUZZ, max_examples=12)
-@given(fmt=st.sampled_from(sorted(FORMATS)), data=st.data())
-def test_damaged_lab_files(lab_files, fmt, data):
+# Damaged files are drawn from a seeded generator rather than by hypothesis: hypothesis'
+# replay of a drawn damage proved unreliable here (FlakyStrategyDefinition in full runs),
+# and a named case (format, kind, seed) reproduces alone with its bytes printed below.
+@pytest.mark.parametrize("how", DAMAGES)
+@pytest.mark.parametrize("fmt", sorted(FORMATS))
+@pytest.mark.parametrize("seed", [0, 1])
+def test_damaged_lab_files(lab_files, fmt, how, seed):
     original = lab_files[fmt]
-    how, at, junk = data.draw(damage(len(original)))
+    rng = np.random.default_rng([seed, sorted(FORMATS).index(fmt), DAMAGES.index(how)])
+    at, junk = _damage(rng, how, len(original))
     with scratch() as d:
         name = f"rec{FORMATS[fmt]}"
-        run_cli(["detect", name], d, {name: _damaged(original, how, at, junk)})
+        damaged = _damaged(original, how, at, junk)
+        try:
+            run_cli(["detect", name], d, {name: damaged})
+        except AssertionError as exc:
+            raise AssertionError(f"{fmt} {how} at byte {at} of {len(original)}: {exc}") from None
 
 
 def test_the_undamaged_lab_files_are_read(lab_files):
