@@ -17,6 +17,13 @@ _MARKERS = {
 }
 
 
+def _legend(branch, kind: str, label: str) -> str:
+    """The marker's legend text; of several folds only the one at the region edge is I/II."""
+    if kind == "fold" and len(_points(branch, "fold")) > 1:
+        return "fold (at the edge of region II: I/II)"
+    return label
+
+
 def _regions(branch) -> list[tuple[float, float, int]]:
     """Spans of the parameter axis by region, from the branch's own special points.
 
@@ -93,7 +100,7 @@ def plot_branch(branch, *, title: str | None = None, ax=None, inset: bool = True
         ax.axvspan(a, b, color=REGION_COLORS[r][0], alpha=0.45, lw=0)
     _draw(ax, branch)
     handles = [
-        ax.plot([], [], ls="none", marker=mk, color=color, label=label)[0]
+        ax.plot([], [], ls="none", marker=mk, color=color, label=_legend(branch, kind, label))[0]
         for kind, (mk, color, label) in _MARKERS.items()
         if _points(branch, kind)
     ]
