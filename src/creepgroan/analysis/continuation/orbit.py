@@ -250,8 +250,32 @@ def sliding_velocities(system, states: np.ndarray) -> np.ndarray:
     return mech.radius * float(system.speed(0.0)) + states[:, :nm] @ mech.velocity_output
 
 
+class FloquetStability:
+    """Stability from the Floquet multipliers ``multipliers`` of a periodic orbit (a mixin).
+
+    The trivial multiplier (the one nearest 1, the perturbation along the orbit) is left out.
+    """
+
+    multipliers: np.ndarray
+
+    @property
+    def nontrivial(self) -> np.ndarray:
+        """The multipliers without the trivial one."""
+        k = int(np.argmin(np.abs(self.multipliers - 1.0)))
+        return np.delete(self.multipliers, k)
+
+    @property
+    def stable(self) -> bool:
+        """All nontrivial multipliers inside the unit circle."""
+        return bool(np.all(np.abs(self.nontrivial) < 1.0))
+
+    @property
+    def unstable_count(self) -> int:
+        return int(np.count_nonzero(np.abs(self.nontrivial) > 1.0))
+
+
 @dataclass(frozen=True)
-class Orbit:
+class Orbit(FloquetStability):
     """A periodic orbit of one system.
 
     Attributes
@@ -289,21 +313,6 @@ class Orbit:
     amplitude: float
     min_speed: float
     error: float
-
-    @property
-    def nontrivial(self) -> np.ndarray:
-        """The multipliers without the trivial one."""
-        k = int(np.argmin(np.abs(self.multipliers - 1.0)))
-        return np.delete(self.multipliers, k)
-
-    @property
-    def stable(self) -> bool:
-        """All nontrivial multipliers inside the unit circle."""
-        return bool(np.all(np.abs(self.nontrivial) < 1.0))
-
-    @property
-    def unstable_count(self) -> int:
-        return int(np.count_nonzero(np.abs(self.nontrivial) > 1.0))
 
 
 def orbit_measures(system, fl: Flow, tau: np.ndarray) -> tuple[float, float]:

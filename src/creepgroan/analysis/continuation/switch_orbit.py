@@ -40,7 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from creepgroan.analysis.continuation.orbit import adapt_mesh, dense_states, flow, needs_adapting
+from creepgroan.analysis.continuation.orbit import (
+    FloquetStability,
+    adapt_mesh,
+    dense_states,
+    flow,
+    needs_adapting,
+)
 from creepgroan.errors import ParameterError, SolverError
 from creepgroan.friction import FrictionLaw, Stribeck
 from creepgroan.models import LinearMechanics, Schedule
@@ -223,7 +229,7 @@ class SwitchSystem:
 
 
 @dataclass(frozen=True)
-class StickSlipOrbit:
+class StickSlipOrbit(FloquetStability):
     """A periodic stick-slip orbit of one system (the fields of :class:`.Orbit` it shares).
 
     Attributes
@@ -256,19 +262,6 @@ class StickSlipOrbit:
     trivial: complex
     amplitude: float
     min_speed: float
-
-    @property
-    def nontrivial(self) -> np.ndarray:
-        k = int(np.argmin(np.abs(self.multipliers - 1.0)))
-        return np.delete(self.multipliers, k)
-
-    @property
-    def stable(self) -> bool:
-        return bool(np.all(np.abs(self.nontrivial) < 1.0))
-
-    @property
-    def unstable_count(self) -> int:
-        return int(np.count_nonzero(np.abs(self.nontrivial) > 1.0))
 
 
 def make_orbit(system: SwitchSystem, u: np.ndarray, p: float) -> StickSlipOrbit:
