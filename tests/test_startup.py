@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -161,19 +162,35 @@ def test_top_level_names_of_every_layer():
 
 
 def test_compile_notice_on_a_cold_cache_only(tmp_path):
-    """A command with an empty kernel cache says it compiles; the same command then does not.
+    """A command whose kernels are not in the cache says it compiles; the same command then
+    does not.
 
-    The Coulomb preset runs the switch method, the smallest kernel group: this
-    test compiles it from nothing (some seconds).
+    The cache is a copy of this checkout's with the machine code of the smallest group
+    (``stability``, the Jacobians) removed: the Coulomb preset runs the switch method, which
+    needs that group, so the first run finds it cold and compiles it (about a second; an
+    empty cache would compile every group the command needs, the same check at ten times the
+    cost). A group the copy lacks as well is compiled too and named in the same notice.
     """
-    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    from creepgroan.solvers.kernels import GROUPS, cache_dir
+
+    cache = tmp_path / "cache"
+    if cache_dir().is_dir():
+        shutil.copytree(cache_dir(), cache)
+    removed = []
+    for spec in GROUPS["stability"]:
+        module, name = spec.split(":")
+        for path in cache.glob(f"**/{module.rsplit('.', 1)[1]}.{name}-*"):
+            path.unlink()
+            removed.append(path)
+    env = {"NUMBA_CACHE_DIR": str(cache)}
     argv = ["simulate", "idealized-brake-coulomb", "--duration", "0.01"]
     code = f"import sys\nfrom creepgroan.cli.main import main\nsys.exit(main({argv!r}))"
     first = _python(code, **env)
     assert first.returncode == 0, first.stderr
     assert "compiling solver kernels (first run only, about" in first.stderr
-    assert "switch:" in first.stderr
+    assert "stability:" in first.stderr
     assert "stick-slip" in first.stdout or first.stdout.strip()
+    assert all(p.is_file() for p in removed), "the compiled group is cached again"
     second = _python(code, **env)
     assert second.returncode == 0, second.stderr
     assert "compiling" not in second.stderr
