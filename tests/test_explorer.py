@@ -1,6 +1,6 @@
 """``creepgroan explore``: the page in headless Chromium, driven as a person would.
 
-One explorer process (the real command, a 10 x 10 coarse and 14 x 14 refined map) serves
+One explorer process (the real command, a 4 x 4 coarse and 10 x 10 refined map) serves
 every test of this module; the last tests stop it with SIGTERM, and another with SIGINT,
 and check that none of the map's worker processes is left behind.
 Screenshots go to ``out/screenshots/`` for a person to look at.
@@ -22,8 +22,8 @@ from creepgroan.errors import ParameterError
 from creepgroan.explorer import Explorer
 from creepgroan.io.model_file import loads_model
 
-ARGS = ["idealized-brake", "--speed", "0.05:1.0", "--pressure", "0.5:12", "--coarse", "10",
-        "--fine", "14", "--duration", "0.4"]  # fmt: skip
+ARGS = ["idealized-brake", "--speed", "0.05:1.0", "--pressure", "0.5:12", "--coarse", "4",
+        "--fine", "10", "--duration", "0.4"]  # fmt: skip
 
 
 def _start(*extra: str, preexec_fn=None) -> tuple[subprocess.Popen, str]:
@@ -121,9 +121,9 @@ def test_page_loads_and_the_map_renders(page, screenshot_dir):
     title = page.execute_script(
         "return document.querySelector('#map .js-plotly-plot').layout.title.text;"
     )
-    assert "fine, 14 x 14" in title
+    assert "fine, 10 x 10" in title
     z = _regions(page)
-    assert z.shape == (14, 14)
+    assert z.shape == (10, 10)
     # the thesis' map (Fig. 4.9): region III at low speed and high pressure, I at high speed
     assert z[-1, 0] == 3 and z[0, -1] == 1
     assert page.find_elements("css selector", "#map .heatmaplayer")
@@ -147,7 +147,7 @@ def test_clicking_a_cell_shows_its_time_history(page, screenshot_dir):
     status = page.find_element("id", "point-status").text
     speed = float(status.split(" at ")[1].split(" rad/s")[0])
     pressure = float(status.split(", ")[1].split(" bar")[0])
-    assert abs(speed - 0.2) < 0.08 and abs(pressure - 9.0) < 0.9  # the cell under the click
+    assert abs(speed - 0.2) < 0.06 and abs(pressure - 9.0) < 0.7  # the cell under the click
     data = page.execute_script(
         "const d = document.querySelector('#point .js-plotly-plot').data;"
         "return [d[0].x.length, d[2].x, d[2].y];"
@@ -206,7 +206,7 @@ def test_the_download_is_the_current_model_as_a_model_file(page):
 
 def test_the_map_runs_in_one_worker_process_per_core(server):
     proc, _ = server
-    expected = min(os.cpu_count() or 1, 14)  # at most one per speed line of the 14 x 14 map
+    expected = min(os.cpu_count() or 1, 10)  # at most one per speed line of the 10 x 10 map
     children = _workers(proc, expected)
     assert len(children) == (expected if expected > 1 else 0)
 
