@@ -68,9 +68,17 @@ def _stop(proc: subprocess.Popen, sig: int) -> tuple[int, str, list]:
 def server():
     proc, url = _start()
     yield proc, url
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait()
+    if proc.poll() is None:  # a -k subset without the SIGTERM test: stop it the same way
+        family = psutil.Process(proc.pid).children(recursive=True)
+        proc.terminate()
+        try:
+            proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            for child in family:
+                if child.is_running():
+                    child.kill()  # else they hold its pipes open
+            proc.kill()
+    proc.communicate()  # reaps it and closes its pipes
 
 
 def _wait(browser, condition, timeout=120.0):
