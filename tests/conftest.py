@@ -13,13 +13,13 @@ import creepgroan.cli.main
 #: a long file with few tests to run alone at the end.
 LONGEST_FIRST = (
     "test_explorer.py",
-    "test_startup.py",
-    "test_ramps.py",
     "test_reliability_processes.py",
     "test_identify_methods.py",
+    "test_ramps.py",
     "test_manoeuvres.py",
     "test_readme.py",
     "test_maps.py",
+    "test_startup.py",
     "test_identify_bristle.py",
     "test_report.py",
     "test_dither.py",
