@@ -34,6 +34,7 @@ import io
 import json
 import multiprocessing as mp
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -173,7 +174,10 @@ def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict
     for g in cold:
         t0 = time.perf_counter()
         c0 = time.process_time()
+        helper = _start_helper(g)
         WARM[g]()
+        if helper is not None:
+            helper.join()
         measured[g] = time.perf_counter() - t0
         cpu[g] = time.process_time() - c0
         print(f"  {g}: {measured[g]:.0f} s", file=stream, flush=True)
@@ -281,6 +285,82 @@ def _warm_orbits() -> None:
         *system.packed, y0, 1e-3, tau, system.typical_scales(), True, system.packed[0], 1.0,
         np.empty((5, n)), np.empty((4, 3, n)), np.empty((n, n + 2)), np.empty(4),
     )  # fmt: skip
+
+
+def _radau_signatures(part: str):
+    """``(dispatcher, signature)`` of the Radau kernel's callees, in halves of similar
+    compile time: ``"helper"`` (the Newton iterations, the factorisations, the Jacobian),
+    ``"main"`` (the start of the integration, what follows a step), and ``"outputs"`` (the
+    simulation outputs, which the kernel does not call)."""
+    from numba import types as nt
+
+    from creepgroan.solvers import _stepping, _system, radau
+
+    f, i = nt.float64, nt.int64
+    a1, a2, ia = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
+    c1, c2 = nt.complex128[::1], nt.complex128[:, ::1]
+    if part == "helper":
+        newton = (a1, ia, f, a1, f, a2, a2, a2, a1, a1, f, a2, ia, c2, ia, a1, c1, a2, f, i)
+        return [
+            (radau._factor, (a2, f, a2, ia, c2, ia)),
+            (radau._newton, newton),
+            (_system.jacobian, (f, a1, a1, ia, a2)),
+        ]
+    if part == "outputs":
+        return [(_system.outputs, (a1, a2, a1, ia, a1, a1, a1, a1, a2))]
+    kind = nt.literal(_stepping.DENSE_COLLOCATION)
+    after = (kind, f, f, a1, a1, a1, a2, a1, ia, i, f, f, a1, a1, i, a2, a1, i, f, f, i, i)
+    return [
+        (_stepping.start_integration, (a1, ia, f, f, a1, a1, a1, a1, i, a2, f, f, f, a1)),
+        (_stepping.after_step, after),
+    ]
+
+
+def _precompile(part: str) -> None:
+    """Compile (and cache) one part of the Radau kernel's callees; a changed signature
+    only costs the time spent (the kernel then compiles its callee itself)."""
+    for dispatcher, sig in _radau_signatures(part):
+        try:
+            dispatcher.compile(sig)
+        except Exception:  # a stale signature must not stop the real compile
+            pass
+
+
+def _helper(done) -> None:
+    """The helper process: its half of the callees, then (``done`` set) the outputs.
+
+    It ignores SIGINT (the parent, interrupted, ends it: it is a daemon) and stops early
+    once the parent is gone.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = mp.parent_process()
+    _precompile("helper")
+    done.set()
+    if parent is None or parent.is_alive():
+        _precompile("outputs")
+
+
+def _start_helper(group: str):
+    """Compile the ``radau`` group's callees on two cores (when there are two).
+
+    A helper process compiles half of the kernel's callees into the disk cache while this
+    process compiles the other half; the kernel, compiled once both are done, loads them
+    from the cache instead of compiling them, and the helper compiles the outputs
+    meanwhile. Returns the helper process (to join after the group's warm-up) or None.
+    """
+    if group != "radau" or (os.cpu_count() or 1) < 2:
+        return None
+    ctx = mp.get_context("spawn")
+    done = ctx.Event()
+    try:
+        proc = ctx.Process(target=_helper, args=(done,), daemon=True)
+        proc.start()
+    except (OSError, RuntimeError):  # pragma: no cover - no second process: compile alone
+        return None
+    _precompile("main")
+    while not done.wait(0.05) and proc.is_alive():
+        pass
+    return proc
 
 
 WARM: dict[str, Callable[[], None]] = {
