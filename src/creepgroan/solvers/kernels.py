@@ -12,7 +12,9 @@ file look-ups, once per process; on a cold one it prints, on stderr,
 
 compiles the group by running a small problem through the public API (the
 same argument types as every later call) and records the seconds it took, so
-that the next estimate is this machine's. ``creepgroan warmup``
+that the next estimate is this machine's. The ``radau`` group, the one a first
+``simulate`` waits for, compiles on two cores where there are two: a helper
+process compiles half of the kernel's callees into the disk cache meanwhile. ``creepgroan warmup``
 (:func:`warm_all`) compiles every group, one process per group.
 
 Groups:
@@ -59,10 +61,11 @@ GROUPS: dict[str, tuple[str, ...]] = {
 }
 #: Groups another one builds on (compiled first, in the same process).
 NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch": ("stability",)}
-#: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
-#: the estimate until this machine has measured its own.
+#: Compile seconds of each group (CPU seconds measured on the 2-core development machine;
+#: wall seconds for ``radau``, compiled by two processes), the estimate until this machine
+#: has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 25.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
+    "radau": 15.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
@@ -173,13 +176,13 @@ def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict
     cpu = {}
     for g in cold:
         t0 = time.perf_counter()
-        c0 = time.process_time()
+        c0 = time.process_time() + _children_cpu()
         helper = _start_helper(g)
         WARM[g]()
         if helper is not None:
             helper.join()
         measured[g] = time.perf_counter() - t0
-        cpu[g] = time.process_time() - c0
+        cpu[g] = time.process_time() + _children_cpu() - c0  # with the helper's
         print(f"  {g}: {measured[g]:.0f} s", file=stream, flush=True)
     _record_seconds(measured, cpu)
     return measured, cpu
@@ -188,6 +191,16 @@ def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict
 # ----------------------------------------------------------------------------------------
 # Small problems through the public API: the argument types of every later call.
 # ----------------------------------------------------------------------------------------
+
+
+def _children_cpu() -> float:
+    """CPU seconds of this process's ended (joined) children; 0 where unknown."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not on Unix
+        return 0.0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _system_of(law=None):
@@ -348,14 +361,14 @@ def _start_helper(group: str):
     from the cache instead of compiling them, and the helper compiles the outputs
     meanwhile. Returns the helper process (to join after the group's warm-up) or None.
     """
-    if group != "radau" or (os.cpu_count() or 1) < 2:
+    if group != "radau" or (os.cpu_count() or 1) < 2 or mp.current_process().daemon:
         return None
     ctx = mp.get_context("spawn")
     done = ctx.Event()
     try:
         proc = ctx.Process(target=_helper, args=(done,), daemon=True)
         proc.start()
-    except (OSError, RuntimeError):  # pragma: no cover - no second process: compile alone
+    except (OSError, RuntimeError, AssertionError):  # pragma: no cover - compile alone
         return None
     _precompile("main")
     while not done.wait(0.05) and proc.is_alive():
