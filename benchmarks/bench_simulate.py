@@ -7,7 +7,7 @@ Prints, from one run:
 1. **cold** (first run on a machine, wall clock, each in fresh processes with a
    new, empty ``NUMBA_CACHE_DIR``): ``creepgroan warmup`` (every kernel group,
    one process each, all cores) and the compile seconds of each group (wall, and
-   the CPU seconds of the process that compiled it); then,
+   the CPU seconds of the process that compiled it, with its helper for ``radau``); then,
    with another empty cache and no warm-up, the first ``creepgroan simulate
    idealized-brake --duration 2``, the first 60 x 60 ``creepgroan map`` after
    it, and the same simulation again (now warm). ``--no-cold`` skips this part;
@@ -207,7 +207,7 @@ def main() -> None:
             "    CPU seconds (user + system, all processes): "
             + ", ".join(f"{k} {v:.1f} s" for k, v in _CPU.items())
         )
-        print(f"    warmup CPU seconds per group (its process's own): {groups_cpu}\n")
+        print(f"    warmup CPU seconds per group (its processes' own): {groups_cpu}\n")
 
     # (2) the 2 s simulation
     model = BrakeModel(
