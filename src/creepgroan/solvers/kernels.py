@@ -361,7 +361,8 @@ def _start_helper(group: str):
     from the cache instead of compiling them, and the helper compiles the outputs
     meanwhile. Returns the helper process (to join after the group's warm-up) or None.
     """
-    if group != "radau" or (os.cpu_count() or 1) < 2 or mp.current_process().daemon:
+    # Not from a worker of warm_all, whose processes already keep every core busy.
+    if group != "radau" or (os.cpu_count() or 1) < 2 or mp.parent_process() is not None:
         return None
     ctx = mp.get_context("spawn")
     done = ctx.Event()
