@@ -180,6 +180,20 @@ def test_compile_notice_on_a_cold_cache_only(tmp_path):
     assert second.stdout == first.stdout
 
 
+@pytest.mark.parametrize("part", ["helper", "main", "outputs"])
+def test_radau_compile_helper_signatures_fit_their_functions(part):
+    """Regression guard: the signatures the two-core compile of the ``radau`` group
+    precompiles have one type per parameter of their function (a kernel change that adds
+    an argument must update them, or the helper silently stops saving time)."""
+    import inspect
+
+    from creepgroan.solvers import kernels
+
+    for dispatcher, sig in kernels._radau_signatures(part):
+        params = inspect.signature(dispatcher.py_func).parameters
+        assert len(sig) == len(params), dispatcher.py_func.__name__
+
+
 def test_cache_goes_to_the_user_cache_directory_unless_set():
     code = (
         "import os\nos.environ.pop('NUMBA_CACHE_DIR', None)\n"
