@@ -12,7 +12,9 @@ file look-ups, once per process; on a cold one it prints, on stderr,
 
 compiles the group by running a small problem through the public API (the
 same argument types as every later call) and records the seconds it took, so
-that the next estimate is this machine's. ``creepgroan warmup``
+that the next estimate is this machine's. The ``radau`` group, the one a first
+``simulate`` waits for, compiles on two cores where there are two: a helper
+process compiles half of the kernel's callees into the disk cache meanwhile. ``creepgroan warmup``
 (:func:`warm_all`) compiles every group, one process per group.
 
 Groups:
@@ -34,6 +36,7 @@ import io
 import json
 import multiprocessing as mp
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -58,10 +61,11 @@ GROUPS: dict[str, tuple[str, ...]] = {
 }
 #: Groups another one builds on (compiled first, in the same process).
 NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch": ("stability",)}
-#: Compile seconds of each group (CPU seconds measured on the 2-core development machine),
-#: the estimate until this machine has measured its own.
+#: Compile seconds of each group (CPU seconds measured on the 2-core development machine;
+#: wall seconds for ``radau``, compiled by two processes), the estimate until this machine
+#: has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 25.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
+    "radau": 15.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
@@ -172,10 +176,13 @@ def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict
     cpu = {}
     for g in cold:
         t0 = time.perf_counter()
-        c0 = time.process_time()
+        c0 = time.process_time() + _children_cpu()
+        helper = _start_helper(g)
         WARM[g]()
+        if helper is not None:
+            helper.join()
         measured[g] = time.perf_counter() - t0
-        cpu[g] = time.process_time() - c0
+        cpu[g] = time.process_time() + _children_cpu() - c0  # with the helper's
         print(f"  {g}: {measured[g]:.0f} s", file=stream, flush=True)
     _record_seconds(measured, cpu)
     return measured, cpu
@@ -184,6 +191,16 @@ def _compile(groups: Iterable[str], stream=None) -> tuple[dict[str, float], dict
 # ----------------------------------------------------------------------------------------
 # Small problems through the public API: the argument types of every later call.
 # ----------------------------------------------------------------------------------------
+
+
+def _children_cpu() -> float:
+    """CPU seconds of this process's ended (joined) children; 0 where unknown."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not on Unix
+        return 0.0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _system_of(law=None):
@@ -281,6 +298,83 @@ def _warm_orbits() -> None:
         *system.packed, y0, 1e-3, tau, system.typical_scales(), True, system.packed[0], 1.0,
         np.empty((5, n)), np.empty((4, 3, n)), np.empty((n, n + 2)), np.empty(4),
     )  # fmt: skip
+
+
+def _radau_signatures(part: str):
+    """``(dispatcher, signature)`` of the Radau kernel's callees, in halves of similar
+    compile time: ``"helper"`` (the Newton iterations, the factorisations, the Jacobian),
+    ``"main"`` (the start of the integration, what follows a step), and ``"outputs"`` (the
+    simulation outputs, which the kernel does not call)."""
+    from numba import types as nt
+
+    from creepgroan.solvers import _stepping, _system, radau
+
+    f, i = nt.float64, nt.int64
+    a1, a2, ia = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
+    c1, c2 = nt.complex128[::1], nt.complex128[:, ::1]
+    if part == "helper":
+        newton = (a1, ia, f, a1, f, a2, a2, a2, a1, a1, f, a2, ia, c2, ia, a1, c1, a2, f, i)
+        return [
+            (radau._factor, (a2, f, a2, ia, c2, ia)),
+            (radau._newton, newton),
+            (_system.jacobian, (f, a1, a1, ia, a2)),
+        ]
+    if part == "outputs":
+        return [(_system.outputs, (a1, a2, a1, ia, a1, a1, a1, a1, a2))]
+    kind = nt.literal(_stepping.DENSE_COLLOCATION)
+    after = (kind, f, f, a1, a1, a1, a2, a1, ia, i, f, f, a1, a1, i, a2, a1, i, f, f, i, i)
+    return [
+        (_stepping.start_integration, (a1, ia, f, f, a1, a1, a1, a1, i, a2, f, f, f, a1)),
+        (_stepping.after_step, after),
+    ]
+
+
+def _precompile(part: str) -> None:
+    """Compile (and cache) one part of the Radau kernel's callees; a changed signature
+    only costs the time spent (the kernel then compiles its callee itself)."""
+    for dispatcher, sig in _radau_signatures(part):
+        try:
+            dispatcher.compile(sig)
+        except Exception:  # a stale signature must not stop the real compile
+            pass
+
+
+def _helper(done) -> None:
+    """The helper process: its half of the callees, then (``done`` set) the outputs.
+
+    It ignores SIGINT (the parent, interrupted, ends it: it is a daemon) and stops early
+    once the parent is gone.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = mp.parent_process()
+    _precompile("helper")
+    done.set()
+    if parent is None or parent.is_alive():
+        _precompile("outputs")
+
+
+def _start_helper(group: str):
+    """Compile the ``radau`` group's callees on two cores (when there are two).
+
+    A helper process compiles half of the kernel's callees into the disk cache while this
+    process compiles the other half; the kernel, compiled once both are done, loads them
+    from the cache instead of compiling them, and the helper compiles the outputs
+    meanwhile. Returns the helper process (to join after the group's warm-up) or None.
+    """
+    # Not from a worker of warm_all, whose processes already keep every core busy.
+    if group != "radau" or (os.cpu_count() or 1) < 2 or mp.parent_process() is not None:
+        return None
+    ctx = mp.get_context("spawn")
+    done = ctx.Event()
+    try:
+        proc = ctx.Process(target=_helper, args=(done,), daemon=True)
+        proc.start()
+    except (OSError, RuntimeError, AssertionError):  # pragma: no cover - compile alone
+        return None
+    _precompile("main")
+    while not done.wait(0.05) and proc.is_alive():
+        pass
+    return proc
 
 
 WARM: dict[str, Callable[[], None]] = {
