@@ -197,6 +197,24 @@ def test_compile_notice_on_a_cold_cache_only(tmp_path):
     assert second.stdout == first.stdout
 
 
+def test_compile_notice_on_an_empty_cache_directory(tmp_path):
+    """An empty cache directory: `creepgroan stability` (one operating point's Jacobian, the
+    smallest group) says it compiles, and names only that group; run again, it does not."""
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "empty")}
+    argv = ["stability", "idealized-brake", "--speed", "0.2", "--pressure", "9"]
+    code = f"import sys\nfrom creepgroan.cli.main import main\nsys.exit(main({argv!r}))"
+    first = _python(code, **env)
+    assert first.returncode == 0, first.stderr
+    assert "compiling solver kernels (first run only, about" in first.stderr
+    named = [ln.split(":")[0].strip() for ln in first.stderr.splitlines()[1:] if ":" in ln]
+    assert named == ["stability"], first.stderr
+    assert "eigenvalues" in first.stdout
+    second = _python(code, **env)
+    assert second.returncode == 0, second.stderr
+    assert "compiling" not in second.stderr
+    assert second.stdout == first.stdout
+
+
 @pytest.mark.parametrize("part", ["helper", "main", "outputs"])
 def test_radau_compile_helper_signatures_fit_their_functions(part):
     """Regression guard: the signatures the two-core compile of the ``radau`` group

@@ -20,7 +20,8 @@ process compiles half of the kernel's callees into the disk cache meanwhile. ``c
 Groups:
 
 * ``radau``: the Radau IIA kernel and the simulation outputs (what ``simulate`` needs);
-* ``stability``: the batch of Jacobians of the linear stability analysis;
+* ``stability``: the Jacobians of the linear stability analysis (a batch, one point) and
+  the single-point right-hand side and sliding velocity;
 * ``rodas``: the Rosenbrock kernel (Rodas4 and Rodas5P: one kernel, the tableau is data);
 * ``cycles``: the stick-slip cycle search of the maps (on top of ``radau`` and
   ``stability``, which the maps use too);
@@ -49,7 +50,12 @@ GROUPS: dict[str, tuple[str, ...]] = {
         "creepgroan.solvers.radau:integrate_kernel",
         "creepgroan.solvers._system:outputs",
     ),
-    "stability": ("creepgroan.solvers._system:jacobians_at",),
+    "stability": (
+        "creepgroan.solvers._system:jacobians_at",
+        "creepgroan.solvers._system:jacobian",
+        "creepgroan.solvers._system:rhs",
+        "creepgroan.solvers._system:sliding_velocity",
+    ),
     "rodas": ("creepgroan.solvers.rodas:rodas_kernel",),
     "cycles": ("creepgroan.solvers.cycles:stick_slip_cycle_kernel",),
     "orbits": ("creepgroan.solvers.orbits:flow_kernel",),
@@ -244,6 +250,11 @@ def _warm_stability() -> None:
 
     system = _system_of()
     system.jacobians_at(np.full(2, 0.2), np.full(2, 2520.0), np.tile(_state(system), (2, 1)))
+    # the single-point faces (the stability analysis of one operating point, checks)
+    y = _state(system)
+    system.jacobian(0.0, y)
+    system.rhs(0.0, y)
+    system.sliding_velocity(0.0, y)
 
 
 def _warm_rodas() -> None:

@@ -179,6 +179,7 @@ class CompiledSystem:
         """``f(t, y)`` (for checks and tests; the kernels call the compiled one)."""
         y = np.ascontiguousarray(y, dtype=float)
         dy = np.empty_like(y)
+        ensure_compiled(("stability",))
         _system.rhs(float(t), y, *self.packed, dy)
         return dy
 
@@ -186,10 +187,12 @@ class CompiledSystem:
         """Analytic ``df/dy`` at ``(t, y)``."""
         y = np.ascontiguousarray(y, dtype=float)
         jac = np.empty((y.size, y.size))
+        ensure_compiled(("stability",))
         _system.jacobian(float(t), y, *self.packed, jac)
         return jac
 
     def sliding_velocity(self, t: float, y: np.ndarray) -> float:
+        ensure_compiled(("stability",))
         return float(
             _system.sliding_velocity(float(t), np.ascontiguousarray(y, float), *self.packed)
         )
