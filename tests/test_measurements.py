@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -436,3 +437,28 @@ def test_a_truncated_hdf5_file_is_refused_at_once_wherever_it_is_cut(tmp_path, s
     from creepgroan.io._hdf5 import truncation
 
     assert truncation(whole) is None
+
+
+def test_a_damaged_tdms_file_gives_one_error_line_whatever_npTDMS_logs(tmp_path, monkeypatch):
+    # npTDMS logs what it reads past through a handler bound to the stderr of its import;
+    # here that stream is closed (as a replaced, closed stream of a host program would be).
+    # The command's stderr must still be its one error line, npTDMS' words folded into it.
+    import contextlib
+    import io
+
+    from nptdms.log import log_manager
+
+    src = Path(__file__).parents[1] / "examples" / "data" / "rig.tdms"
+    whole = src.read_bytes()
+    (tmp_path / "cut.tdms").write_bytes(whole[: len(whole) // 2])
+    closed = io.StringIO()
+    closed.close()
+    monkeypatch.setattr(log_manager.console_handler, "stream", closed)
+    monkeypatch.chdir(tmp_path)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = creepgroan.cli.main.main(["detect", "cut.tdms"])
+    lines = err.getvalue().splitlines()
+    assert code == 2
+    assert len(lines) == 1 and lines[0].startswith("error: cut.tdms:"), lines
+    assert "nptdms" in lines[0]  # what npTDMS said, in the error line

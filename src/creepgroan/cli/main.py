@@ -19,6 +19,7 @@ import contextlib
 import functools
 import importlib
 import importlib.util
+import logging
 import os
 import sys
 import warnings
@@ -208,12 +209,37 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, *, 
             stray.append(f"{category.__name__}: {text}")
 
 
+class _StrayLogs(logging.Handler):
+    """Third-party log records (e.g. npTDMS on a damaged file) wait like their warnings."""
+
+    def __init__(self, stray: list[str]) -> None:
+        super().__init__(logging.WARNING)
+        self.stray = stray
+
+    def emit(self, record: logging.LogRecord) -> None:
+        text = f"{record.name}: {' '.join(record.getMessage().split())}"
+        if text not in self.stray:
+            self.stray.append(text)
+
+
+@contextlib.contextmanager
+def _root_logging(handler: logging.Handler):
+    """The root logger's handlers are ``handler`` alone while a command runs."""
+    root = logging.getLogger()
+    saved = root.handlers[:]
+    root.handlers = [handler]
+    try:
+        yield
+    finally:
+        root.handlers = saved
+
+
 def main(argv: list[str] | None = None) -> int:
-    with warnings.catch_warnings():
+    stray: list[str] = []
+    with warnings.catch_warnings(), _root_logging(_StrayLogs(stray)):
         # The CLI shows the model warnings (e.g. mu_s < mu_d) as a line on stderr,
         # whatever the interpreter's warning filters say.
         warnings.simplefilter("always", SuspiciousParameterWarning)
-        stray: list[str] = []
         warnings.showwarning = functools.partial(_show_warning, stray=stray)
         return _main(argv, stray)
 

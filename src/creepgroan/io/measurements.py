@@ -45,6 +45,7 @@ re-exports.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import gc
 import re
@@ -304,6 +305,36 @@ def _tdms_unscaled(channel, group, tdms_file, data: np.ndarray) -> bool:
 
 
 def _read_tdms(path: str) -> RawFile:
+    with _nptdms_logs_to_caller():
+        return _tdms_channels(path)
+
+
+@contextlib.contextmanager
+def _nptdms_logs_to_caller():
+    """npTDMS's console handler is detached while a file is read.
+
+    npTDMS logs the damage it reads past (a short last segment, ...) through a handler of
+    its own, bound to the ``sys.stderr`` of the moment it was imported; its lines would
+    stand beside the command's one error line (and, where that stream has been replaced
+    and closed since, as a logging traceback). Detached, the records reach the caller's
+    logging like any library's: the command line folds them into its error line, or shows
+    them after a successful run.
+    """
+    from nptdms import log
+
+    manager = getattr(log, "log_manager", None)
+    handler = getattr(manager, "console_handler", None)
+    loggers = [lg for lg in getattr(manager, "loggers", {}).values() if handler in lg.handlers]
+    for logger in loggers:
+        logger.removeHandler(handler)
+    try:
+        yield
+    finally:
+        for logger in loggers:
+            logger.addHandler(handler)
+
+
+def _tdms_channels(path: str) -> RawFile:
     from nptdms import TdmsFile
 
     raw = RawFile(path, "tdms")
