@@ -135,14 +135,15 @@ class Checkpoints:
             shutil.rmtree(directory, ignore_errors=True)
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
+    """Initializer of a pool's worker processes: Ctrl-C is the parent's, SIGTERM ends."""
     # The parent decides about Ctrl-C (it ends the workers); a worker that is told to
     # stop (SIGTERM) ends at once, without a traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def _stop_pool(pool) -> None:
+def stop_pool(pool) -> None:
     """End a process pool now: cancel what is queued, terminate and reap the workers."""
     # Before Python 3.14 (terminate_workers) the executor has no public way to end
     # running workers; its process table is the only handle on them.
@@ -172,7 +173,7 @@ def _run_pool(func, args, todo, workers, on_result) -> None:
 
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init
+        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=worker_init
     )
     finished = False
     try:
@@ -186,7 +187,7 @@ def _run_pool(func, args, todo, workers, on_result) -> None:
         if finished:
             pool.shutdown(wait=True)
         else:
-            _stop_pool(pool)
+            stop_pool(pool)
 
 
 def run_tasks(

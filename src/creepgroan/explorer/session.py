@@ -20,7 +20,6 @@ import dataclasses
 import math
 import multiprocessing
 import os
-import signal
 import threading
 import tomllib
 import warnings
@@ -33,6 +32,7 @@ import xarray as xr
 
 from creepgroan.analysis.map_size import check_map_size
 from creepgroan.analysis.maps import MapGrid, MapOptions, assemble, compute_tile, tiles
+from creepgroan.analysis.tasks import stop_pool, worker_init
 from creepgroan.errors import CreepgroanError, ParameterError, WorkLost
 from creepgroan.io.presets import resolve_model
 from creepgroan.models import BrakeModel
@@ -95,12 +95,6 @@ class PointRun:
 
 def _tree(model: BrakeModel) -> dict:
     return tomllib.loads(dump_model(model))
-
-
-def _worker_init() -> None:
-    # The server decides about Ctrl-C (it ends the workers); SIGTERM ends a worker at once.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 class Explorer:
@@ -264,23 +258,7 @@ class Explorer:
         with self._pool_lock:
             pool, self._pool = self._pool, None
         if pool is not None:
-            # Before Python 3.14 (terminate_workers) the executor's process table is the
-            # only handle on its workers; the running tiles are not waited for. Its manager
-            # thread is joined, so that it cannot race the interpreter's exit.
-            table = getattr(pool, "_processes", None) or {}
-            workers = [p for p in table.values() if p.is_alive()]
-            manager = getattr(pool, "_executor_manager_thread", None)
-            for proc in workers:
-                proc.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            for proc in workers:
-                proc.join(timeout=5)
-                if proc.is_alive():  # pragma: no cover - a worker ignoring SIGTERM
-                    proc.kill()
-                    proc.join(timeout=5)
-            pool.shutdown(wait=True)
-            if manager is not None:
-                manager.join(timeout=10)
+            stop_pool(pool)  # the running tiles are not waited for
         self.cancel(timeout=10.0)
 
     def _executor(self):
@@ -289,7 +267,7 @@ class Explorer:
                 methods = multiprocessing.get_all_start_methods()
                 ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
                 self._pool = ProcessPoolExecutor(
-                    max_workers=self.workers, mp_context=ctx, initializer=_worker_init
+                    max_workers=self.workers, mp_context=ctx, initializer=worker_init
                 )
             return self._pool
 

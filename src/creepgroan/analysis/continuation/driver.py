@@ -128,13 +128,7 @@ class Shooter:
         fl = flow(sysc, y0, period, tau, self.scale, shifted=self.system(p + dp), dp=dp,
                   rtol=self.rtol, sens_tol=self.sens_tol)  # fmt: skip
         self.evaluations += 1
-        s = self.scale
-        n = self.n
-        g = (fl.end - y0) / s
-        jac = np.empty((n, n + 2))
-        jac[:, :n] = fl.sensitivity[:, :n] * (s[None, :] / s[:, None]) - np.eye(n)
-        jac[:, n] = fl.sensitivity[:, n] * self.period_ref / s
-        jac[:, n + 1] = fl.sensitivity[:, n + 1] * self.p_ref / s
+        g, jac = scaled_periodicity(fl, y0, self.scale, self.period_ref, self.p_ref)
         return g, jac, fl, sysc
 
     def phase_row(self, x_ref: np.ndarray) -> np.ndarray:
@@ -169,8 +163,8 @@ def _newton(fun, x0: np.ndarray, max_iter: int = 10, tol: float = 1e-10):
     return None
 
 
-def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-    """Unit null vector of the (n + 1) x (n + 2) Jacobian, oriented like ``previous``."""
+def null_tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    """Unit null vector of the (m) x (m + 1) Jacobian, oriented like ``previous``."""
     _, _, vt = np.linalg.svd(jac)
     t = vt[-1]
     if previous is not None and float(t @ previous) < 0:
@@ -355,7 +349,7 @@ def continue_orbits(
     sh, start, lam, v = hopf_start(family, p_h, settings)
     x, pjac, fl, sysc = start
     y0, period, p = sh.unpack(x)
-    t = _tangent(np.vstack([pjac, sh.phase_row(x)]), None)
+    t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), None)
     # away from the Hopf point: the amplitude along Re(v) about steady sliding grows
     q_re = np.real(v) / sh.scale
 
@@ -378,7 +372,7 @@ def continue_orbits(
             continue
         x, pjac, fl, sysc, iters = nxt
         y0, period, p = sh.unpack(x)
-        t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
+        t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
         s += ds
         orbit = make_orbit(p, period, y0, fl.tau, fl, sysc)
         points.append(Point(x, t, s, orbit))
@@ -390,7 +384,7 @@ def continue_orbits(
             if end is not None:
                 x, pjac, fl, sysc, _ = end
                 y0, period, p = sh.unpack(x)
-                t = _tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
+                t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
                 s = prev.arclength + float(np.linalg.norm(x - prev.x))
                 points.append(Point(x, t, s, make_orbit(p, period, y0, fl.tau, fl, sysc)))
             break
@@ -430,7 +424,7 @@ def _refine_fold(sh: Shooter, points: list[Point], ev: dict, settings, rounds: i
             break
         x, pjac, fl, sysc, _ = nxt
         y0, period, p = sh.unpack(x)
-        t = _tangent(np.vstack([pjac, sh.phase_row(x)]), left.tangent)
+        t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), left.tangent)
         pt = Point(x, t, left.arclength + ds, make_orbit(p, period, y0, fl.tau, fl, sysc))
         found.append(pt)
         if np.sign(t[n + 1]) == sign:
@@ -448,16 +442,40 @@ def _refine_fold(sh: Shooter, points: list[Point], ev: dict, settings, rounds: i
     return {**fold_of(trio), "index": k}
 
 
+def predictor(x, tangent, ds: float, p_ref: float, at: float | None = None):
+    """The predicted unknowns and the row that closes the corrector.
+
+    Along the tangent by ``ds`` with the arclength row (the tangent); with ``at`` (a
+    parameter value) to where the tangent reaches it, with the row that holds the scaled
+    parameter (the last unknown) there.
+    """
+    if at is None:
+        return x + ds * tangent, tangent
+    frac = (at / p_ref - x[-1]) / (ds * tangent[-1])
+    row = np.zeros_like(x)
+    row[-1] = 1.0
+    return x + frac * ds * tangent, row
+
+
+def scaled_periodicity(fl, y0, scale, period_ref: float, p_ref: float, extra: int = 0):
+    """``(y(T) - y0)/s`` and its Jacobian over the scaled state, period and parameter.
+
+    ``fl`` is the flow with its sensitivities; ``extra`` more columns are left for the
+    caller to fill (the speed of the two-parameter fold system).
+    """
+    n = y0.size
+    g = (fl.end - y0) / scale
+    jac = np.empty((n, n + 2 + extra))
+    jac[:, :n] = fl.sensitivity[:, :n] * (scale[None, :] / scale[:, None]) - np.eye(n)
+    jac[:, n] = fl.sensitivity[:, n] * period_ref / scale
+    jac[:, n + 1] = fl.sensitivity[:, n + 1] * p_ref / scale
+    return g, jac
+
+
 def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, at=None):
     """One predictor-corrector step (``at``: instead, the orbit at that parameter value)."""
-    x_pred = prev.x + ds * prev.tangent
+    x_pred, t_prev = predictor(prev.x, prev.tangent, ds, sh.p_ref, at)
     phase = sh.phase_row(prev.x)
-    t_prev = prev.tangent
-    if at is not None:
-        frac = (at / sh.p_ref - prev.x[-1]) / (ds * prev.tangent[-1])
-        x_pred = prev.x + frac * ds * prev.tangent
-        t_prev = np.zeros_like(prev.x)
-        t_prev[-1] = 1.0
 
     def fun(x):
         g, jac, fl, sysc = sh.periodicity(x)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from creepgroan.analysis.continuation.driver import ContinuationSettings
+from creepgroan.analysis.continuation.driver import ContinuationSettings, null_tangent, predictor
 from creepgroan.analysis.continuation.events import fold_of
 from creepgroan.analysis.continuation.family import Family
 from creepgroan.analysis.continuation.result import Branch
@@ -182,13 +182,6 @@ def _newton(fun, x0, max_iter: int = 12, tol: float = 1e-11):
     return None
 
 
-def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-    t = np.linalg.svd(jac)[2][-1]
-    if previous is not None and float(t @ previous) < 0:
-        t = -t
-    return t / np.linalg.norm(t)
-
-
 def _correct_fixed(sh: SwitchShooter, x0: np.ndarray):
     """Newton at the fixed parameter of ``x0`` (the start orbit), refining a Stribeck mesh."""
     n = sh.n
@@ -214,13 +207,7 @@ def _correct_fixed(sh: SwitchShooter, x0: np.ndarray):
 
 def _step(sh: SwitchShooter, prev: _Point, ds: float, at: float | None = None):
     """Predictor along the tangent, corrector on the equations plus the arclength row."""
-    x_pred = prev.x + ds * prev.tangent
-    row = prev.tangent
-    if at is not None:
-        frac = (at / sh.p_ref - prev.x[-1]) / (ds * prev.tangent[-1])
-        x_pred = prev.x + frac * ds * prev.tangent
-        row = np.zeros_like(prev.x)
-        row[-1] = 1.0
+    x_pred, row = predictor(prev.x, prev.tangent, ds, sh.p_ref, at)
 
     def fun(x):
         g, jac = sh.equations(x)
@@ -271,14 +258,14 @@ def _continue(sh: SwitchShooter, start: _Point, direction: float, lo: float, hi:
             continue
         x, jac, iters = nxt
         _, p = sh.unpack(x)
-        t = _tangent(jac, prev.tangent)
+        t = null_tangent(jac, prev.tangent)
         if not lo <= p <= hi:
             end = _step(sh, prev, ds, at=hi if p > hi else lo)
             if end is not None and sh.admissible(end[0]):
                 x, jac, _ = end
                 pt = _Point(
                     x,
-                    _tangent(jac, prev.tangent),
+                    null_tangent(jac, prev.tangent),
                     prev.arclength + float(np.linalg.norm(x - prev.x)),
                     sh.orbit(x),
                 )
@@ -312,7 +299,7 @@ def _stick_vanishes(sh: SwitchShooter, prev: _Point) -> _Point | None:
     if sol is None:
         return None
     x, jac, _ = sol
-    return _Point(x, _tangent(jac[:-1], prev.tangent),
+    return _Point(x, null_tangent(jac[:-1], prev.tangent),
                   prev.arclength + float(np.linalg.norm(x - prev.x)), sh.orbit(x))  # fmt: skip
 
 
@@ -328,7 +315,7 @@ def _refine_fold(sh: SwitchShooter, left: _Point, right: _Point, rounds: int = 1
         if nxt is None:
             break
         x, jac, _ = nxt
-        t = _tangent(jac, left.tangent)
+        t = null_tangent(jac, left.tangent)
         pt = _Point(x, t, left.arclength + ds, sh.orbit(x))
         found.append(pt)
         if np.sign(t[n1]) == sign:
@@ -436,7 +423,7 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
         raise SolverError("continuation", f"the stick-slip orbit at {family.parameter} = "
                           f"{p0:.6g} did not converge")  # fmt: skip
     _, jac = sh.equations(x0)
-    t0 = _tangent(jac, None)
+    t0 = null_tangent(jac, None)
     start = _Point(x0, t0, 0.0, sh.orbit(x0))
     fwd = _continue(sh, start, 1.0, lo, hi, settings, progress)
     bwd = _continue(sh, start, -1.0, lo, hi, settings, progress)

@@ -44,6 +44,8 @@ from creepgroan.analysis.continuation.driver import (
     ContinuationSettings,
     continue_orbits,
     hopf_parameter,
+    null_tangent,
+    scaled_periodicity,
 )
 from creepgroan.analysis.continuation.family import OPERATING_UNITS, Family
 from creepgroan.analysis.continuation.orbit import adapt_mesh, flow, needs_adapting, too_coarse
@@ -281,13 +283,8 @@ class _FoldSystem:
                   dp=dl, rtol=sh.rtol)  # fmt: skip
         dw = 1e-7 * w
         up = flow(self.plane.system(w + dw, load), y0, period, sh.tau, sh.scale, False).end
-        s = sh.scale
-        g = (fl.end - y0) / s
-        jac = np.empty((n, n + 3))
-        jac[:, :n] = fl.sensitivity[:, :n] * (s[None, :] / s[:, None]) - np.eye(n)
-        jac[:, n] = fl.sensitivity[:, n] * sh.period_ref / s
-        jac[:, n + 1] = fl.sensitivity[:, n + 1] * sh.p_ref / s
-        jac[:, n + 2] = (up - fl.end) / dw * self.w_ref / s
+        g, jac = scaled_periodicity(fl, y0, sh.scale, sh.period_ref, sh.p_ref, extra=1)
+        jac[:, n + 2] = (up - fl.end) / dw * self.w_ref / sh.scale
         return g, jac, fl, sysc
 
     def fold_matrix(self, jac, phase):
@@ -366,10 +363,9 @@ class _FoldSystem:
                 self.sh.tau = adapt_mesh(self.sh.tau, fl, self.sh.rtol)
         except (SolverError, ParameterError, np.linalg.LinAlgError):
             return None
-        jac_t = np.vstack([jac, phase, grad_g])
-        _, _, vt = np.linalg.svd(jac_t)
+        tangent = null_tangent(np.vstack([jac, phase, grad_g]), None)
         b_new, c_new = self.bordering(self.fold_matrix(jac, self.phase_row(x)))
-        return x, vt[-1], (self.unpack(x)[1], b_new, c_new)
+        return x, tangent, (self.unpack(x)[1], b_new, c_new)
 
 
 def fold_curve(plane: _Plane, w0: float, speed_hi: float, load_range, max_dw: float,
