@@ -240,6 +240,12 @@ def _warm_radau() -> None:
     seg = integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6)
     integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6, stop_at_zero_velocity=True)
     system.outputs(times[: seg.n_samples], seg.samples[: seg.n_samples])
+    # The single-point faces belong to the ``stability`` group (compiled here too, with its
+    # own notice line): a cold simulate measured clearly faster with them called here than
+    # left to the later calls (the reason is not understood yet).
+    system.rhs(0.0, y0)
+    system.jacobian(0.0, y0)
+    system.sliding_velocity(0.0, y0)
 
 
 def _warm_stability() -> None:
