@@ -139,7 +139,7 @@ def test_resume_after_sigkill_gives_the_same_map(tmp_path):
     with _cli_map(["idealized-brake", *grid, "--out", str(out)]) as proc:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            if tiles.is_dir() and len(list(tiles.glob("tile-*.npz"))) >= 2:
+            if tiles.is_dir() and len(list(tiles.glob("tile-?????.npz"))) >= 2:
                 break
             if proc.poll() is not None:
                 pytest.fail("the map finished before it could be killed")
@@ -147,7 +147,7 @@ def test_resume_after_sigkill_gives_the_same_map(tmp_path):
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     assert not out.exists()  # nothing half-written
-    done_before = len(list(tiles.glob("tile-*.npz")))
+    done_before = len(list(tiles.glob("tile-?????.npz")))
     assert 2 <= done_before < 6
     assert main(["map", "idealized-brake", *grid, "--out", str(out), "--resume"]) == 0
     assert not tiles.exists()

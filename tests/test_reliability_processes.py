@@ -76,7 +76,7 @@ def _wait_for_first_tile(tmp_path: Path, proc: subprocess.Popen) -> None:
     deadline = time.monotonic() + PATIENCE
     tiles = tmp_path / "m.nc.tiles"
     while time.monotonic() < deadline:
-        if tiles.is_dir() and any(tiles.glob("tile-*.npz")):
+        if tiles.is_dir() and any(tiles.glob("tile-?????.npz")):
             return
         if proc.poll() is not None:
             pytest.fail(f"map ended early: {(tmp_path / 'stderr.txt').read_text()}")
@@ -99,7 +99,7 @@ def _all_gone(procs: list[psutil.Process]) -> None:
 
 
 def _resume_and_compare(tmp_path: Path, reference, monkeypatch) -> None:
-    kept = sorted(p.name for p in (tmp_path / "m.nc.tiles").glob("tile-*.npz"))
+    kept = sorted(p.name for p in (tmp_path / "m.nc.tiles").glob("tile-?????.npz"))
     assert kept, "the finished tiles are kept"
     assert not (tmp_path / "m.nc").exists()
     monkeypatch.chdir(tmp_path)
