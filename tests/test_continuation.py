@@ -140,15 +140,6 @@ def test_no_hopf_point_in_the_range_is_an_error(one_dof):
         continuation(one_dof, "pressure", 3.5, 4.0, speed=SPEED)
 
 
-def test_set_valued_law_is_refused_by_the_boundary_curves():
-    # (one-parameter branches of set-valued laws: tests/test_continuation_switch.py)
-    from creepgroan.analysis.continuation import boundary_curve
-
-    model = resolve_model("idealized-brake-coulomb")
-    with pytest.raises(ParameterError, match="smooth friction law"):
-        boundary_curve(model, "I/II", 0.1, 0.3, points=2)
-
-
 def test_dataset_and_summary(branch):
     ds = branch.to_dataset()
     assert ds.attrs["fold"] == branch.first("fold")

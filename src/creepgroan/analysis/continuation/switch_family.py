@@ -397,17 +397,8 @@ def _start(family: Family, lo: float, hi: float, rtol: float):
     )
 
 
-def continue_stick_slip(family: Family, lo: float, hi: float,
-                        settings: ContinuationSettings | None = None, progress=None):  # fmt: skip
-    """The branch of stick-slip orbits of a set-valued family in ``[lo, hi]``.
-
-    Returns
-    -------
-    (points, events)
-        Admissible orbits in order of the parameter's arclength; ``fold`` and ``grazing``
-        events (lists of dicts with ``parameter``, ``period``, ``amplitude``, ``index``).
-    """
-    settings = settings or ContinuationSettings()
+def _branch_start(family: Family, lo: float, hi: float, settings: ContinuationSettings):
+    """The shooting equations of ``family`` and its first orbit, corrected (with tangent)."""
     rtol = min(settings.rtol, 1e-10)
     p0, sysm, u0 = _start(family, lo, hi, rtol)
     n = sysm.n
@@ -423,8 +414,57 @@ def continue_stick_slip(family: Family, lo: float, hi: float,
         raise SolverError("continuation", f"the stick-slip orbit at {family.parameter} = "
                           f"{p0:.6g} did not converge")  # fmt: skip
     _, jac = sh.equations(x0)
-    t0 = null_tangent(jac, None)
-    start = _Point(x0, t0, 0.0, sh.orbit(x0))
+    return sh, _Point(x0, null_tangent(jac, None), 0.0, sh.orbit(x0))
+
+
+def branch_end_toward_low_load(family: Family, lo: float, hi: float,
+                               settings: ContinuationSettings | None = None):  # fmt: skip
+    """Where the stick-slip branch of a load ``family`` ends as the load falls (I/II).
+
+    The branch is followed from its first orbit toward lower loads only (the stick-slip
+    region of the map lies above its I/II boundary) until it ends, through any
+    saddle-node pairs inside it.
+
+    Returns
+    -------
+    (shooter, orbits, kind) or None
+        The scaled shooting equations, the orbits nearest the end (scaled unknowns
+        ``X``, best guess first) and the kind of the end: ``"fold"`` (the grazing fold
+        of a Coulomb branch, or a saddle-node where the branch turns back inadmissible)
+        or ``"stick_vanishes"`` (the stick time reaches 0, a Stribeck branch). None if
+        the branch leaves ``[lo, hi]`` first.
+    """
+    settings = settings or ContinuationSettings()
+    sh, start = _branch_start(family, lo, hi, settings)
+    n = sh.n
+    direction = -1.0 if start.tangent[n + 2] > 0 else 1.0
+    run = _continue(sh, start, direction, lo, hi, settings)
+    if run[-1].vanishing:
+        return sh, [run[-1].x], "stick_vanishes"
+    if run[-1].admissible:
+        return None
+    folds = [
+        k for k in range(len(run) - 1) if run[k].tangent[n + 2] * run[k + 1].tangent[n + 2] < 0
+    ]  # fmt: skip
+    if not folds or len(run) - 2 - folds[-1] > 3:
+        return None
+    k = folds[-1]
+    return sh, [run[k].x, run[k + 1].x, run[max(k - 1, 0)].x], "fold"
+
+
+def continue_stick_slip(family: Family, lo: float, hi: float,
+                        settings: ContinuationSettings | None = None, progress=None):  # fmt: skip
+    """The branch of stick-slip orbits of a set-valued family in ``[lo, hi]``.
+
+    Returns
+    -------
+    (points, events)
+        Admissible orbits in order of the parameter's arclength; ``fold`` and ``grazing``
+        events (lists of dicts with ``parameter``, ``period``, ``amplitude``, ``index``).
+    """
+    settings = settings or ContinuationSettings()
+    sh, start = _branch_start(family, lo, hi, settings)
+    n = sh.n
     fwd = _continue(sh, start, 1.0, lo, hi, settings, progress)
     bwd = _continue(sh, start, -1.0, lo, hi, settings, progress)
     events: dict[str, list[dict]] = {"fold": [], "grazing": [], "period_doubling": [],

@@ -208,12 +208,13 @@ class SwitchSystem:
         stick = propagators(self.phases.stick_matrix, t2 / (count - 1), 0, count) @ x1
         return slip, stick
 
-    def admissible(self, u: np.ndarray) -> bool:
+    def admissible(self, u: np.ndarray, stick_may_vanish: bool = False) -> bool:
         """Slip with ``v > 0`` inside, reaching ``v = 0`` from above (``dv/dt <= 0``; past
         a grazing fold the root is the second one, where ``v`` comes back from below), stick
-        within the bound ``|F_stick| <= mu_s N``."""
+        within the bound ``|F_stick| <= mu_s N``; ``stick_may_vanish``: a stick time of 0
+        is admitted (the cycle only touches ``v = 0``)."""
         n = self.n
-        if not (u[n] > 0 and u[n + 1] > 0):
+        if not (u[n] > 0 and (u[n + 1] > 0 or (stick_may_vanish and u[n + 1] == 0))):
             return False
         slip, stick = self.samples(u)
         vel_scale = max(self.phases.velocity_offset, 1e-300)

@@ -49,6 +49,11 @@ from creepgroan.analysis.continuation.driver import (
 )
 from creepgroan.analysis.continuation.family import OPERATING_UNITS, Family
 from creepgroan.analysis.continuation.orbit import adapt_mesh, flow, needs_adapting, too_coarse
+from creepgroan.analysis.continuation.switch_boundary import (
+    bordering,
+    fold_value,
+    stick_slip_end_curve,
+)
 from creepgroan.errors import ParameterError, SolverError
 from creepgroan.models import BrakeModel
 
@@ -74,6 +79,9 @@ class BoundaryCurve:
     period : ndarray
         Period of the orbit at the fold (I/II) or ``2 pi / omega_H`` (II/III) [s].
     model_name : str
+    note : str
+        What the curve is where that needs saying (a set-valued law's I/II end, or why
+        there is no II/III boundary).
     """
 
     boundary: str
@@ -83,6 +91,7 @@ class BoundaryCurve:
     hopf: np.ndarray
     period: np.ndarray
     model_name: str = ""
+    note: str = ""
 
     @property
     def unit(self) -> str:
@@ -90,12 +99,18 @@ class BoundaryCurve:
 
     def summary(self) -> str:
         ok = np.isfinite(self.load)
+        if not ok.any():
+            return f"{self.boundary} boundary by continuation: {self.note or 'none'}"
         lines = [
             f"{self.boundary} boundary by continuation: {int(ok.sum())} of {self.speed.size} "
             f"speeds from {self.speed[0]:g} to {self.speed[-1]:g} rad/s"
         ]
+        if self.note:
+            lines.append(f"  ({self.note})")
         for w, x, h in zip(self.speed, self.load, self.hopf, strict=True):
-            extra = f" (Hopf {h:.6g} {self.unit})" if self.boundary == "I/II" else ""
+            extra = ""
+            if self.boundary == "I/II" and math.isfinite(h):
+                extra = f" (Hopf {h:.6g} {self.unit})"
             lines.append(f"  speed {w:.6g} rad/s: {self.load_kind} {x:.6g} {self.unit}{extra}")
         return "\n".join(lines)
 
@@ -116,6 +131,7 @@ class BoundaryCurve:
                 "load_kind": self.load_kind,
                 "model_name": self.model_name,
                 "method": "continuation",
+                "note": self.note,
             },
         )
 
@@ -143,7 +159,9 @@ class _Plane:
         if fam is None:
             if len(self._families) > 64:
                 self._families.clear()
-            fam = self._families[float(w)] = Family.of(self.model, self.kind, speed=float(w))
+            fam = self._families[float(w)] = Family.of(
+                self.model, self.kind, speed=float(w), set_valued=self.model.friction.set_valued
+            )
         return fam
 
     def system(self, w: float, load: float):
@@ -192,6 +210,8 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
             break
         x, t = x_new, t_new
         out.append((x, data_new))
+        if abs(w_new - speed_hi) <= 1e-12 * abs(speed_hi):
+            break  # on the upper bound exactly
         # about max_dw in speed per step (along the tangent), at most 4 max_dw along the curve
         ds = min(1.5 * ds, max_dw / max(abs(t[w_index]), 1e-3), 4 * max_dw)
     return out
@@ -208,8 +228,9 @@ def _hopf_measure(plane: _Plane, w: float, load: float, near: complex | None):
 
 
 def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: float,
-               max_points: int = 400):  # fmt: skip
-    """The II/III curve from the Hopf point ``(w0, load0)`` to ``speed_hi`` [rad/s]."""
+               max_points: int = 400, load_range=(0.0, math.inf)):  # fmt: skip
+    """The II/III curve from the Hopf point ``(w0, load0)`` to ``speed_hi`` [rad/s], ending
+    where it leaves ``load_range``."""
     ref = np.array([w0, load0])
     lam0 = _hopf_measure(plane, w0, load0, None)
     state = {"near": lam0}
@@ -240,6 +261,8 @@ def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: 
             if not np.all(np.isfinite(u)) or u[1] <= 0 or u[0] <= 0:
                 return None
             if np.max(np.abs(du)) < 1e-13:
+                if not load_range[0] <= u[1] * ref[1] <= load_range[1]:
+                    return None
                 val, lam = h(u)
                 state["near"] = lam
                 g = grad(u)
@@ -292,21 +315,8 @@ class _FoldSystem:
         n = self.n
         return np.vstack([jac[:, : n + 1], phase[None, : n + 1]])
 
-    @staticmethod
-    def bordering(a):
-        u, _, vt = np.linalg.svd(a)
-        return u[:, -1], vt[-1]
-
-    @staticmethod
-    def fold_value(a, b, c) -> float:
-        m = a.shape[0]
-        big = np.zeros((m + 1, m + 1))
-        big[:m, :m] = a
-        big[:m, m] = b
-        big[m, :m] = c
-        rhs = np.zeros(m + 1)
-        rhs[m] = 1.0
-        return float(np.linalg.solve(big, rhs)[m])
+    bordering = staticmethod(bordering)
+    fold_value = staticmethod(fold_value)
 
     def fold_gradient(self, x, phase, b, c, h=1e-6):
         out = np.empty(x.size)
@@ -436,7 +446,12 @@ def boundary_curve(
     Parameters
     ----------
     model : BrakeModel
-        Smooth friction law; its load kind (pressure or normal force) is the curve's.
+        Its load kind (pressure or normal force) is the curve's. A smooth friction law
+        (bristle, Dahl, ...): the fold of the periodic orbits born at the Hopf point. A
+        set-valued law (Coulomb, Stribeck): the end of the stick-slip branch
+        (:mod:`.switch_boundary`); the II/III curve of a law whose kinetic coefficient
+        is constant is none (steady sliding never loses stability), returned as NaN with
+        a note.
     boundary : {"I/II", "II/III"}
     speed_lo, speed_hi : float
         [rad/s], ``0 < speed_lo < speed_hi``.
@@ -453,12 +468,6 @@ def boundary_curve(
     """
     if boundary not in BOUNDARIES:
         raise ParameterError("--boundary", f"must be I/II or II/III, got {boundary!r}")
-    if model.friction.set_valued:
-        raise ParameterError(
-            "--boundary",
-            f"the boundary curves need a smooth friction law (bristle, Dahl, ...), got "
-            f"{model.friction.name!r}; a map gives the boundaries of a set-valued law",
-        )
     if pressure is not None or normal_force is not None:
         raise ParameterError("--at", "the boundary's load is the unknown: hold nothing")
     if not 0 < speed_lo < speed_hi or not math.isfinite(speed_hi):
@@ -471,7 +480,12 @@ def boundary_curve(
     lo, hi = load_range or _load_range(model, kind)
     plane = _Plane(model, kind)
     max_dw = (speed_hi - speed_lo) / (points - 1)
-    first = plane.family(speed_lo)  # refuses a set-valued law
+    if model.friction.set_valued:
+        curve = _set_valued_curve(plane, boundary, speed_lo, speed_hi, points, (lo, hi), settings)
+        if progress is not None:
+            progress(curve.speed.size, curve.speed.size)
+        return curve
+    first = plane.family(speed_lo)
     try:
         p_h = hopf_parameter(first, lo, hi, scan=96)
     except (ParameterError, SolverError):
@@ -497,6 +511,61 @@ def boundary_curve(
     if progress is not None:
         progress(speed.size, speed.size)
     return BoundaryCurve(boundary, speed, load, kind, hopf, period, model.name)
+
+
+def _set_valued_curve(plane: _Plane, boundary: str, speed_lo: float, speed_hi: float,
+                      points: int, load_range, settings: ContinuationSettings):  # fmt: skip
+    """The boundary curve of a set-valued law (Coulomb, Stribeck; the switch method)."""
+    model, kind = plane.model, plane.kind
+    lo, hi = load_range
+    max_dw = (speed_hi - speed_lo) / (points - 1)
+    falling = bool(getattr(model.friction, "velocity_dependent", False))
+    nan = np.full(points, np.nan)
+    where = f"at speed {speed_lo:g} rad/s in {kind} {lo:g}..{hi:g}"
+    p_h = None
+    if falling:
+        try:
+            p_h = hopf_parameter(plane.family(speed_lo), lo, hi, scan=96)
+        except (ParameterError, SolverError):
+            p_h = None
+    if boundary == "II/III":
+        if not falling:
+            return BoundaryCurve(
+                boundary, np.linspace(speed_lo, speed_hi, points), nan, kind, nan.copy(),
+                nan.copy(), model.name,
+                note=f"no II/III boundary: {model.friction.name} friction with a constant "
+                "kinetic coefficient never destabilises steady sliding",
+            )  # fmt: skip
+        if p_h is None:
+            raise ParameterError("--boundary", f"no II/III boundary found {where}")
+        try:
+            speed, load, period = hopf_curve(plane, speed_lo, p_h, speed_hi, max_dw,
+                                             load_range=(lo, hi))  # fmt: skip
+        except SolverError as exc:
+            raise ParameterError("--boundary", f"the II/III curve failed: {exc}") from None
+        return BoundaryCurve(boundary, speed, load, kind, load.copy(), period, model.name)
+    try:
+        curve = stick_slip_end_curve(model, kind, speed_lo, speed_hi, (lo, hi), max_dw,
+                                     settings, _arclength_curve)  # fmt: skip
+    except SolverError as exc:
+        raise ParameterError("--boundary", f"the I/II curve failed: {exc}") from None
+    if curve is None:
+        raise ParameterError(
+            "--boundary", f"no I/II boundary found {where}: the stick-slip branch does not end"
+        )
+    speed, load, period, end, stopped = curve
+    what = {
+        "fold": "the fold (grazing) that ends the stick-slip branch: where stable stick-slip "
+        "ceases to exist",
+        "stick_vanishes": "where the stick time of the stick-slip cycle vanishes",
+    }[end]
+    note = f"I/II of a set-valued law: {what}"
+    if stopped and speed[-1] < speed_hi * (1 - 1e-9):
+        note += f"; the curve ends at {speed[-1]:.6g} rad/s, where its orbit turns inadmissible"
+    hopf = _hopf_loads(plane, speed, p_h, (lo, hi)) if p_h is not None else np.full_like(
+        speed, np.nan
+    )  # fmt: skip
+    return BoundaryCurve(boundary, speed, load, kind, hopf, period, model.name, note=note)
 
 
 def _hopf_loads(plane: _Plane, speeds, p_h: float, load_range) -> np.ndarray:
