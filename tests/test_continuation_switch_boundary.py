@@ -184,3 +184,28 @@ def test_two_dof_coulomb_existence_boundary_lies_below_the_stick_start_one():
     assert not sticks_late(0.99 * p_fold, u_near[:n])
     # from stick the map's criterion finds no cycle 20 % above the fold
     assert not find_stick_slip_cycle(model, speed=0.2, pressure=1.2 * p_fold).exists
+
+
+def test_cli_boundaries_of_a_coulomb_preset(tmp_path, capsys):
+    import xarray as xr
+
+    from creepgroan.cli.main import main
+
+    base = ["continuation", "table-3.1-coulomb", "--speed", "0.005:0.03", "--points", "3"]
+    out = tmp_path / "b12.nc"
+    assert main([*base, "--boundary", "I/II", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "fold (grazing)" in text and "normal_force" in text
+    with xr.open_dataset(out) as ds:
+        load = ds["boundary_12"].values
+        assert np.all(np.isfinite(load)) and ds.attrs["note"].startswith("I/II of a set-valued")
+        # Coulomb with a linear structure: speed and load enter as their ratio only
+        np.testing.assert_allclose(load / ds["speed"].values, load[0] / 0.005, rtol=1e-9)
+    assert main([*base, "--boundary", "II/III"]) == 0
+    assert "no II/III boundary" in capsys.readouterr().out
+    bad = tmp_path / "bad.nc"
+    code = main(["continuation", "table-3.1-coulomb", "--speed", "0.03:0.005", "--boundary",
+                 "I/II", "--out", str(bad)])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --speed:")
+    assert not bad.exists()

@@ -270,10 +270,11 @@ def start_point(model: BrakeModel, kind: str, w0: float, load_range, settings):
 
 def stick_slip_end_curve(model: BrakeModel, kind: str, w0: float, speed_hi: float, load_range,
                          max_dw: float, settings: ContinuationSettings, arclength_curve,
-                         max_points: int = 400):  # fmt: skip
+                         max_points: int = 400, stations=()):  # fmt: skip
     """The I/II curve of a set-valued law from speed ``w0`` to ``speed_hi`` [rad/s].
 
-    ``arclength_curve`` is the curve driver of :mod:`.twoparam`. Returns speeds
+    ``arclength_curve`` is the curve driver of :mod:`.twoparam`; the curve passes the
+    speeds ``stations`` [rad/s] exactly. Returns speeds
     [rad/s], loads, periods [s], the end's kind and whether the curve ended early
     (its orbit turned inadmissible: the end changes its nature there); None where the
     branch at ``w0`` does not end inside ``load_range``.
@@ -302,7 +303,7 @@ def stick_slip_end_curve(model: BrakeModel, kind: str, w0: float, speed_hi: floa
         return sol[0], sol[1], None
 
     pts = arclength_curve((x, t, None), t, solve, n + 3, 1.0 - 1e-12, speed_hi / w0,
-                          max_dw / w0, max_points)  # fmt: skip
+                          max_dw / w0, max_points, [v / w0 for v in stations])  # fmt: skip
     speed = np.array([plane.unpack(xx)[2] for xx, _ in pts])
     load = np.array([plane.unpack(xx)[1] for xx, _ in pts])
     period = np.array([float(np.sum(plane.unpack(xx)[0][n : n + 2])) for xx, _ in pts])

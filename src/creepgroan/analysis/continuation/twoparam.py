@@ -174,13 +174,16 @@ class _Plane:
         return sysc
 
 
-def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw, max_points):
+def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw, max_points,
+                     stations=()):  # fmt: skip
     """Pseudo-arclength continuation of a curve through ``start`` (scaled unknowns).
 
     ``solve(x_pred, row, target, x_prev)`` corrects a predicted point with the extra
     equation ``row . x = target`` and returns ``(x, tangent, data)`` or None;
     ``x[w_index]`` is the speed (scaled). The curve runs while the speed lies in
-    ``[speed_lo, speed_hi]`` (scaled) and ends exactly on the bound it crosses.
+    ``[speed_lo, speed_hi]`` (scaled) and ends exactly on the bound it crosses. A step
+    that crosses one of the speeds ``stations`` (scaled) is replaced by the point at that
+    speed (solved with the speed held), so that the curve passes each exactly.
     """
     x, t, data = start
     out = [(x, data)]
@@ -208,10 +211,28 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
             if end is not None:
                 out.append((end[0], end[2]))
             break
+        w_old = x[w_index]
+        crossed = [st for st in stations if min(w_old, w_new) < st < max(w_old, w_new)]
+        if crossed:
+            st = min(crossed, key=lambda v: abs(v - w_old))
+            row = np.zeros_like(x)
+            row[w_index] = 1.0
+            hit = solve(x + (st - w_old) / (w_new - w_old) * (x_new - x), row, st, x)
+            if hit is not None:
+                x_new, t_new, data_new = hit
+                if t_new @ t < 0:
+                    t_new = -t_new
+                w_new = x_new[w_index]
         x, t = x_new, t_new
         out.append((x, data_new))
-        if abs(w_new - speed_hi) <= 1e-12 * abs(speed_hi):
-            break  # on the upper bound exactly
+        if abs(w_new - speed_hi) <= 1e-9 * abs(speed_hi):
+            # on the upper bound to round-off: there exactly, and no second point there
+            row = np.zeros_like(x)
+            row[w_index] = 1.0
+            end = solve(x, row, speed_hi, x)
+            if end is not None:
+                out[-1] = (end[0], end[2])
+            break
         # about max_dw in speed per step (along the tangent), at most 4 max_dw along the curve
         ds = min(1.5 * ds, max_dw / max(abs(t[w_index]), 1e-3), 4 * max_dw)
     return out
@@ -228,9 +249,9 @@ def _hopf_measure(plane: _Plane, w: float, load: float, near: complex | None):
 
 
 def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: float,
-               max_points: int = 400, load_range=(0.0, math.inf)):  # fmt: skip
+               max_points: int = 400, load_range=(0.0, math.inf), stations=()):  # fmt: skip
     """The II/III curve from the Hopf point ``(w0, load0)`` to ``speed_hi`` [rad/s], ending
-    where it leaves ``load_range``."""
+    where it leaves ``load_range``, through the speeds ``stations`` [rad/s]."""
     ref = np.array([w0, load0])
     lam0 = _hopf_measure(plane, w0, load0, None)
     state = {"near": lam0}
@@ -276,7 +297,7 @@ def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: 
         t0 = -t0
     pts = _arclength_curve(
         (np.ones(2), t0, lam0), t0, solve, 0, 1.0 - 1e-12, speed_hi / w0, max_dw / w0,
-        max_points,
+        max_points, [v / w0 for v in stations],
     )  # fmt: skip
     speed = np.array([u[0] * w0 for u, _ in pts])
     load = np.array([u[1] * load0 for u, _ in pts])
@@ -379,8 +400,9 @@ class _FoldSystem:
 
 
 def fold_curve(plane: _Plane, w0: float, speed_hi: float, load_range, max_dw: float,
-               settings: ContinuationSettings, max_points: int = 400):  # fmt: skip
-    """The I/II curve from the fold of the branch at speed ``w0`` to ``speed_hi``.
+               settings: ContinuationSettings, max_points: int = 400, stations=()):  # fmt: skip
+    """The I/II curve from the fold of the branch at speed ``w0`` to ``speed_hi``, through
+    the speeds ``stations``.
 
     Returns speeds [rad/s], loads and periods [s] along the curve (None where the
     one-parameter branch at ``w0`` has no fold).
@@ -420,8 +442,9 @@ def fold_curve(plane: _Plane, w0: float, speed_hi: float, load_range, max_dw: fl
         return sol
 
     pts = _arclength_curve(
-        (x, t, data), t, solve, x.size - 1, 1.0 - 1e-12, speed_hi / w0, max_dw / w0, max_points
-    )
+        (x, t, data), t, solve, x.size - 1, 1.0 - 1e-12, speed_hi / w0, max_dw / w0, max_points,
+        [v / w0 for v in stations],
+    )  # fmt: skip
     speed = np.array([fs.unpack(xx)[3] for xx, _ in pts])
     load = np.array([fs.unpack(xx)[2] for xx, _ in pts])
     period = np.array([d[0] for _, d in pts])
@@ -440,6 +463,7 @@ def boundary_curve(
     load_range: tuple[float, float] | None = None,
     settings: ContinuationSettings | None = None,
     progress=None,
+    stations=(),
 ) -> BoundaryCurve:
     """The ``I/II`` or ``II/III`` boundary over the speeds ``[speed_lo, speed_hi]``.
 
@@ -465,6 +489,8 @@ def boundary_curve(
     load_range : (float, float), optional
         Where the Hopf point is searched at the first speed (default 0.01-200 bar or
         1-1e5 N); the curve ends where it leaves this range.
+    stations : sequence of float, optional
+        Speeds [rad/s] the curve passes exactly (a map's), besides its own steps.
     """
     if boundary not in BOUNDARIES:
         raise ParameterError("--boundary", f"must be I/II or II/III, got {boundary!r}")
@@ -481,7 +507,8 @@ def boundary_curve(
     plane = _Plane(model, kind)
     max_dw = (speed_hi - speed_lo) / (points - 1)
     if model.friction.set_valued:
-        curve = _set_valued_curve(plane, boundary, speed_lo, speed_hi, points, (lo, hi), settings)
+        curve = _set_valued_curve(plane, boundary, speed_lo, speed_hi, points, (lo, hi), settings,
+                                  stations)  # fmt: skip
         if progress is not None:
             progress(curve.speed.size, curve.speed.size)
         return curve
@@ -498,10 +525,12 @@ def boundary_curve(
         raise none
     try:
         if boundary == "II/III":
-            speed, load, period = hopf_curve(plane, speed_lo, p_h, speed_hi, max_dw)
+            speed, load, period = hopf_curve(plane, speed_lo, p_h, speed_hi, max_dw,
+                                             stations=stations)  # fmt: skip
             hopf = load.copy()
         else:
-            curve = fold_curve(plane, speed_lo, speed_hi, (lo, hi), max_dw, settings)
+            curve = fold_curve(plane, speed_lo, speed_hi, (lo, hi), max_dw, settings,
+                               stations=stations)  # fmt: skip
             if curve is None:
                 raise none
             speed, load, period = curve
@@ -514,7 +543,8 @@ def boundary_curve(
 
 
 def _set_valued_curve(plane: _Plane, boundary: str, speed_lo: float, speed_hi: float,
-                      points: int, load_range, settings: ContinuationSettings):  # fmt: skip
+                      points: int, load_range, settings: ContinuationSettings,
+                      stations=()):  # fmt: skip
     """The boundary curve of a set-valued law (Coulomb, Stribeck; the switch method)."""
     model, kind = plane.model, plane.kind
     lo, hi = load_range
@@ -540,13 +570,13 @@ def _set_valued_curve(plane: _Plane, boundary: str, speed_lo: float, speed_hi: f
             raise ParameterError("--boundary", f"no II/III boundary found {where}")
         try:
             speed, load, period = hopf_curve(plane, speed_lo, p_h, speed_hi, max_dw,
-                                             load_range=(lo, hi))  # fmt: skip
+                                             load_range=(lo, hi), stations=stations)  # fmt: skip
         except SolverError as exc:
             raise ParameterError("--boundary", f"the II/III curve failed: {exc}") from None
         return BoundaryCurve(boundary, speed, load, kind, load.copy(), period, model.name)
     try:
         curve = stick_slip_end_curve(model, kind, speed_lo, speed_hi, (lo, hi), max_dw,
-                                     settings, _arclength_curve)  # fmt: skip
+                                     settings, _arclength_curve, stations=stations)  # fmt: skip
     except SolverError as exc:
         raise ParameterError("--boundary", f"the I/II curve failed: {exc}") from None
     if curve is None:
@@ -601,7 +631,7 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
     for name, which in (("boundary_23", "II/III"), ("boundary_12", "I/II")):
         curve = boundary_curve(
             model, which, float(speeds[0]), float(speeds[-1]), points=speeds.size,
-            load_range=span, **kw,
+            load_range=span, stations=speeds[1:-1], **kw,
         )  # fmt: skip
         out[f"{name}_grid"] = ds[name].copy()
         out[name] = ("speed", _load_at(curve, speeds), ds[name].attrs)
