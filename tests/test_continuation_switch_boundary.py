@@ -155,7 +155,9 @@ def test_two_dof_coulomb_existence_boundary_lies_below_the_stick_start_one():
     grazing fold, but the cycle search from stick (the map's criterion) reaches it only
     higher up. Started on the branch's last orbit before the fold, the switch method stays
     in stick-slip; below the fold, from the fold orbit's state, it ends in steady sliding."""
+    from creepgroan.analysis.continuation.driver import ContinuationSettings
     from creepgroan.analysis.continuation.family import Family
+    from creepgroan.analysis.continuation.switch_boundary import start_point
     from creepgroan.analysis.continuation.switch_family import branch_end_toward_low_load
     from creepgroan.analysis.limit_cycle import find_stick_slip_cycle
     from creepgroan.io.presets import resolve_model
@@ -180,6 +182,15 @@ def test_two_dof_coulomb_existence_boundary_lies_below_the_stick_start_one():
                            [t_end], rtol=1e-9)  # fmt: skip
         return any(e.kind == STICK and e.time > 0.9 * t_end for e in res.events)
 
+    # the bordered fold condition found the grazing: the slip ends tangentially, where the
+    # stick force equals the kinetic friction force
+    plane, _, x, _ = start_point(model, "pressure", 0.2, (0.5, 9.0), ContinuationSettings())
+    u, load, _ = plane.unpack(x)
+    assert load == pytest.approx(p_fold, rel=1e-12)
+    sysm = plane.system(0.2, load)
+    x1 = sysm.slip(u[:n], u[n], False)[0]
+    assert abs(sysm.phases.velocity_output @ sysm.slip_rate(x1)) < 1e-9 * 0.2 * 0.15 / period
+    assert sysm.phases.stick_force(x1) == pytest.approx(sysm.mu_k0 * sysm.normal_force, rel=1e-9)
     assert sticks_late(p_near, u_near[:n])
     assert not sticks_late(0.99 * p_fold, u_near[:n])
     # from stick the map's criterion finds no cycle 20 % above the fold

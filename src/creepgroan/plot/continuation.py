@@ -156,9 +156,11 @@ def plot_boundary_curve(curve, *, title: str | None = None, ax=None) -> Figure:
         fig = ax.figure
     ax.plot(curve.speed, curve.hopf, color="#c62828", lw=1.8, label="II/III boundary (Hopf)")
     if curve.boundary == "I/II":
+        set_valued = curve.note.startswith("I/II of a set-valued")
+        what = "end of the stick-slip branch" if set_valued else "fold of periodic orbits"
         ax.plot(
             curve.speed, curve.load, color="#1565c0", lw=1.8, ls="--", marker=".",
-            label="I/II boundary (fold of periodic orbits)",
+            label=f"I/II boundary ({what})",
         )  # fmt: skip
     ax.set_xlabel("speed [rad/s]")
     ax.set_ylabel(f"{curve.load_kind.replace('_', ' ')} [{curve.unit}]")
