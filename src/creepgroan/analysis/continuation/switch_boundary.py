@@ -293,9 +293,6 @@ def stick_slip_end_curve(model: BrakeModel, kind: str, w0: float, speed_hi: floa
         sol = correct(plane, cond, x_pred, row, target)
         if sol is None:
             return None
-        _, load, _ = plane.unpack(sol[0])
-        if not lo <= load <= hi:
-            return None
         if not cond.admissible(sol[0]):
             state["stopped"] = True
             return None
@@ -303,7 +300,8 @@ def stick_slip_end_curve(model: BrakeModel, kind: str, w0: float, speed_hi: floa
         return sol[0], sol[1], None
 
     pts = arclength_curve((x, t, None), t, solve, n + 3, 1.0 - 1e-12, speed_hi / w0,
-                          max_dw / w0, max_points, [v / w0 for v in stations])  # fmt: skip
+                          max_dw / w0, max_points, [v / w0 for v in stations],
+                          (n + 2, lo / plane.load_ref, hi / plane.load_ref))  # fmt: skip
     speed = np.array([plane.unpack(xx)[2] for xx, _ in pts])
     load = np.array([plane.unpack(xx)[1] for xx, _ in pts])
     period = np.array([float(np.sum(plane.unpack(xx)[0][n : n + 2])) for xx, _ in pts])

@@ -433,6 +433,13 @@ def branch_end_toward_low_load(family: Family, lo: float, hi: float,
         of a Coulomb branch, or a saddle-node where the branch turns back inadmissible)
         or ``"stick_vanishes"`` (the stick time reaches 0, a Stribeck branch). None if
         the branch leaves ``[lo, hi]`` first.
+
+    Raises
+    ------
+    SolverError
+        Where the branch leaves the orbit type (one slip, one stick per period) without
+        ending, e.g. its slip phase touches ``v = 0`` inside: the orbits beyond have more
+        stick phases per period and are not followed.
     """
     settings = settings or ContinuationSettings()
     sh, start = _branch_start(family, lo, hi, settings)
@@ -447,7 +454,14 @@ def branch_end_toward_low_load(family: Family, lo: float, hi: float,
         k for k in range(len(run) - 1) if run[k].tangent[n + 2] * run[k + 1].tangent[n + 2] < 0
     ]  # fmt: skip
     if not folds or len(run) - 2 - folds[-1] > 3:
-        return None
+        u, p = sh.unpack(run[-1].x)
+        why = sh.system(p).violation(u)
+        raise SolverError(
+            "continuation",
+            f"the stick-slip branch at speed {family.speed:g} rad/s leaves the orbit type "
+            f"followed (one slip, one stick per period) near {family.parameter} = "
+            f"{run[-2].orbit.parameter:.6g} {family.unit} without ending: {why}",
+        )
     k = folds[-1]
     return sh, [run[k].x, run[k + 1].x, run[max(k - 1, 0)].x], "fold"
 

@@ -213,20 +213,26 @@ class SwitchSystem:
         a grazing fold the root is the second one, where ``v`` comes back from below), stick
         within the bound ``|F_stick| <= mu_s N``; ``stick_may_vanish``: a stick time of 0
         is admitted (the cycle only touches ``v = 0``)."""
+        return not self.violation(u, stick_may_vanish)
+
+    def violation(self, u: np.ndarray, stick_may_vanish: bool = False) -> str:
+        """Why ``u`` is not a motion of this orbit type ("" where it is, see ``admissible``)."""
         n = self.n
         if not (u[n] > 0 and (u[n + 1] > 0 or (stick_may_vanish and u[n + 1] == 0))):
-            return False
+            return "a phase duration is not positive"
         slip, stick = self.samples(u)
         vel_scale = max(self.phases.velocity_offset, 1e-300)
         v = self.phases.velocity(slip[1:-1])
         force = self.phases.stick_force(stick)
         rate = float(self.phases.velocity_output @ self.slip_rate(slip[-1]))
         t1 = float(u[n])
-        return bool(
-            rate <= 1e-9 * vel_scale / t1
-            and np.all(v > -1e-7 * vel_scale)
-            and np.all(np.abs(force) <= self.break_force * (1.0 + 1e-7) + 1e-12)
-        )
+        if not np.all(v > -1e-7 * vel_scale):
+            return "the slip phase crosses v = 0 before its end (a second stick per period)"
+        if not np.all(np.abs(force) <= self.break_force * (1.0 + 1e-7) + 1e-12):
+            return "the stick force exceeds mu_s N inside the stick phase (an early break-away)"
+        if not rate <= 1e-9 * vel_scale / t1:
+            return "the slip phase ends with v rising through 0 (past a grazing)"
+        return ""
 
 
 @dataclass(frozen=True)

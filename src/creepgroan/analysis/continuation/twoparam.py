@@ -175,7 +175,7 @@ class _Plane:
 
 
 def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw, max_points,
-                     stations=()):  # fmt: skip
+                     stations=(), load_bounds=None):  # fmt: skip
     """Pseudo-arclength continuation of a curve through ``start`` (scaled unknowns).
 
     ``solve(x_pred, row, target, x_prev)`` corrects a predicted point with the extra
@@ -184,6 +184,8 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
     ``[speed_lo, speed_hi]`` (scaled) and ends exactly on the bound it crosses. A step
     that crosses one of the speeds ``stations`` (scaled) is replaced by the point at that
     speed (solved with the speed held), so that the curve passes each exactly.
+    ``load_bounds = (index, lo, hi)``: the curve also ends, exactly on the bound, where
+    ``x[index]`` leaves ``[lo, hi]``.
     """
     x, t, data = start
     out = [(x, data)]
@@ -202,6 +204,19 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
         if t_new @ t < 0:
             t_new = -t_new
         w_new = x_new[w_index]
+        if (
+            load_bounds is not None
+            and not load_bounds[1] <= x_new[load_bounds[0]] <= load_bounds[2]
+        ):
+            k, l_lo, l_hi = load_bounds
+            bound = l_hi if x_new[k] > l_hi else l_lo
+            frac = (bound - x[k]) / (x_new[k] - x[k])
+            row = np.zeros_like(x)
+            row[k] = 1.0
+            end = solve(x + frac * (x_new - x), row, bound, x)
+            if end is not None and speed_lo <= end[0][w_index] <= speed_hi:
+                out.append((end[0], end[2]))
+            break
         if not speed_lo <= w_new <= speed_hi:
             bound = speed_hi if w_new > speed_hi else speed_lo
             frac = (bound - x[w_index]) / (w_new - x[w_index])
@@ -282,8 +297,6 @@ def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: 
             if not np.all(np.isfinite(u)) or u[1] <= 0 or u[0] <= 0:
                 return None
             if np.max(np.abs(du)) < 1e-13:
-                if not load_range[0] <= u[1] * ref[1] <= load_range[1]:
-                    return None
                 val, lam = h(u)
                 state["near"] = lam
                 g = grad(u)
@@ -298,6 +311,7 @@ def hopf_curve(plane: _Plane, w0: float, load0: float, speed_hi: float, max_dw: 
     pts = _arclength_curve(
         (np.ones(2), t0, lam0), t0, solve, 0, 1.0 - 1e-12, speed_hi / w0, max_dw / w0,
         max_points, [v / w0 for v in stations],
+        (1, load_range[0] / load0, load_range[1] / load0),
     )  # fmt: skip
     speed = np.array([u[0] * w0 for u, _ in pts])
     load = np.array([u[1] * load0 for u, _ in pts])
@@ -435,15 +449,12 @@ def fold_curve(plane: _Plane, w0: float, speed_hi: float, load_range, max_dw: fl
         sol = fs.solve(x_pred, row, target, x_prev, bc["b"], bc["c"])
         if sol is None:
             return None
-        _, load, _ = fs.unpack(sol[0])[1:]
-        if not lo <= load <= hi:
-            return None
         bc["b"], bc["c"] = sol[2][1], sol[2][2]
         return sol
 
     pts = _arclength_curve(
         (x, t, data), t, solve, x.size - 1, 1.0 - 1e-12, speed_hi / w0, max_dw / w0, max_points,
-        [v / w0 for v in stations],
+        [v / w0 for v in stations], (x.size - 2, lo / sh.p_ref, hi / sh.p_ref),
     )  # fmt: skip
     speed = np.array([fs.unpack(xx)[3] for xx, _ in pts])
     load = np.array([fs.unpack(xx)[2] for xx, _ in pts])
