@@ -130,7 +130,9 @@ def test_stribeck_end_curve_where_the_stick_time_vanishes_matches_simulations():
 def test_map_boundaries_by_continuation_one_dof_coulomb(tmp_path):
     """`creepgroan map --boundaries continuation` on the one-dof Coulomb preset: the break-away
     state is unique, so the end of the branch is the map's stick-start boundary; they agree
-    within the map's bisection resolution at every speed, and neither has a II/III one."""
+    within the map's bisection resolution at every speed, and neither has a II/III one. At
+    the lowest speed the boundary lies below the map's pressures: NaN in both (the curve
+    starts at the next speed)."""
     import xarray as xr
 
     from creepgroan.analysis.maps import MapOptions
@@ -138,14 +140,16 @@ def test_map_boundaries_by_continuation_one_dof_coulomb(tmp_path):
 
     out = tmp_path / "map.nc"
     argv = ["map", "idealized-brake-coulomb", "--set", "model.type=one-dof", "--speed",
-            "0.15:0.3:3", "--pressure", "0.5:6:12", "--boundaries", "continuation",
+            "0.05:0.25:3", "--pressure", "0.5:6:12", "--boundaries", "continuation",
             "--out", str(out), "--workers", "1"]  # fmt: skip
     assert main(argv) == 0
     resolution = 0.5 / 2 ** MapOptions().refine
     with xr.open_dataset(out) as ds:
         cont, grid = ds["boundary_12"].values, ds["boundary_12_grid"].values
-        assert np.all(np.isfinite(cont)) and np.all(np.isfinite(grid))
-        assert np.max(np.abs(cont - grid)) <= resolution
+        assert np.isnan(cont[0]) and np.isnan(grid[0])
+        assert np.all(np.isfinite(cont[1:])) and np.all(np.isfinite(grid[1:]))
+        assert np.max(np.abs(cont[1:] - grid[1:])) <= resolution
+        assert "no II/III boundary" in ds.attrs["boundaries_note"]
         assert np.all(np.isnan(ds["boundary_23"].values))
         assert np.all(np.isnan(ds["boundary_23_grid"].values))
 

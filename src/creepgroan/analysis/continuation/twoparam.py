@@ -631,6 +631,11 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
     """A map Dataset with its ``boundary_12``/``boundary_23`` from continuation.
 
     The grid's own boundaries are kept as ``boundary_12_grid`` and ``boundary_23_grid``.
+    Each curve starts at the lowest of the map's speeds where its boundary lies in the
+    map's load range (NaN below it), passes every map speed exactly and ends at the
+    highest; a curve that can start at none of them is an error. The attribute
+    ``boundaries_note`` holds what the curves say about themselves (a set-valued law's
+    I/II end, or why there is no II/III boundary).
     """
     speeds = np.asarray(ds["speed"].values, dtype=float)
     if speeds.size < 2:
@@ -639,14 +644,26 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
     loads = np.asarray(ds[load].values, dtype=float)
     span = (max(float(loads.min()), 1e-3), float(loads.max()) * 10.0)
     out = ds.copy()
+    notes = []
     for name, which in (("boundary_23", "II/III"), ("boundary_12", "I/II")):
-        curve = boundary_curve(
-            model, which, float(speeds[0]), float(speeds[-1]), points=speeds.size,
-            load_range=span, stations=speeds[1:-1], **kw,
-        )  # fmt: skip
+        curve = first_error = None
+        for k in range(speeds.size - 1):
+            try:
+                curve = boundary_curve(
+                    model, which, float(speeds[k]), float(speeds[-1]),
+                    points=speeds.size - k, load_range=span, stations=speeds[k + 1 : -1], **kw,
+                )  # fmt: skip
+                break
+            except ParameterError as exc:
+                first_error = first_error or exc
+        if curve is None:
+            raise first_error
+        if curve.note:
+            notes.append(curve.note)
         out[f"{name}_grid"] = ds[name].copy()
         out[name] = ("speed", _load_at(curve, speeds), ds[name].attrs)
     out.attrs["boundaries"] = "continuation"
+    out.attrs["boundaries_note"] = "; ".join(notes)
     return out
 
 
