@@ -19,7 +19,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
             "With a set-valued law (Coulomb, Stribeck: the switch method) the branch is the "
             "one of stick-slip orbits, from a simulated cycle to its fold or grazing. "
             "With --boundary I/II or II/III, trace that boundary of the map over --speed A:B "
-            "(--points speeds) instead."
+            "(--points speeds) instead; for a set-valued law the I/II curve is the end of the "
+            "stick-slip branch (its grazing fold, or where its stick time vanishes), and "
+            "Coulomb friction has no II/III boundary (steady sliding stays stable)."
         ),
     )
     p.add_argument("model", metavar="MODEL", help="preset name or .toml model file")
