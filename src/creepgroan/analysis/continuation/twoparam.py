@@ -192,7 +192,24 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
     ds = max_dw / max(abs(t[w_index]), 1e-3)
     ds = min(ds, 4 * max_dw)
     failures = 0
+    e_w = np.zeros_like(x)
+    e_w[w_index] = 1.0
     while len(out) < max_points and failures < 8:
+        remaining, advance = speed_hi - x[w_index], ds * t[w_index]
+        if 0 < remaining <= 1.25 * advance and not any(x[w_index] < v < speed_hi for v in stations):
+            # the upper speed within reach: the last step lands on it (no stub step before)
+            x_pred = x + remaining / advance * ds * t
+            end = solve(x_pred, e_w, speed_hi, x)
+            if (
+                end is not None
+                and float(np.linalg.norm(end[0] - x_pred)) <= 0.5 * ds
+                and (
+                    load_bounds is None
+                    or load_bounds[1] <= end[0][load_bounds[0]] <= load_bounds[2]
+                )
+            ):
+                out.append((end[0], end[2]))
+                break
         x_pred = x + ds * t
         sol = solve(x_pred, t, float(t @ x_pred), x)
         if sol is None or float(np.linalg.norm(sol[0] - x_pred)) > 0.5 * ds:
