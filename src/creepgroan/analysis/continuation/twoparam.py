@@ -24,6 +24,11 @@ back in either parameter:
   gradient is a difference quotient at each step's predicted point, kept through its
   corrector (a chord iteration) while that contracts fast, else computed anew.
 
+For the set-valued laws (Coulomb, Stribeck) the II/III curve is the same Hopf curve of
+steady sliding (none where the kinetic coefficient is constant) and the I/II curve the
+end of the switch method's stick-slip branch (:mod:`.switch_boundary`), on the same
+curve driver.
+
 Each step predicts along the curve's unit tangent and corrects with the arclength
 condition (Keller); the step is sized to advance the speed by the requested spacing
 along the tangent and is halved after a failed correction. The first point, at the
@@ -228,18 +233,16 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
             k, l_lo, l_hi = load_bounds
             bound = l_hi if x_new[k] > l_hi else l_lo
             frac = (bound - x[k]) / (x_new[k] - x[k])
-            row = np.zeros_like(x)
-            row[k] = 1.0
-            end = solve(x + frac * (x_new - x), row, bound, x)
+            e_k = np.zeros_like(x)
+            e_k[k] = 1.0
+            end = solve(x + frac * (x_new - x), e_k, bound, x)
             if end is not None and speed_lo <= end[0][w_index] <= speed_hi:
                 out.append((end[0], end[2]))
             break
         if not speed_lo <= w_new <= speed_hi:
             bound = speed_hi if w_new > speed_hi else speed_lo
             frac = (bound - x[w_index]) / (w_new - x[w_index])
-            row = np.zeros_like(x)
-            row[w_index] = 1.0
-            end = solve(x + frac * (x_new - x), row, bound, x)
+            end = solve(x + frac * (x_new - x), e_w, bound, x)
             if end is not None:
                 out.append((end[0], end[2]))
             break
@@ -247,9 +250,7 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
         crossed = [st for st in stations if min(w_old, w_new) < st < max(w_old, w_new)]
         if crossed:
             st = min(crossed, key=lambda v: abs(v - w_old))
-            row = np.zeros_like(x)
-            row[w_index] = 1.0
-            hit = solve(x + (st - w_old) / (w_new - w_old) * (x_new - x), row, st, x)
+            hit = solve(x + (st - w_old) / (w_new - w_old) * (x_new - x), e_w, st, x)
             if hit is not None:
                 x_new, t_new, data_new = hit
                 if t_new @ t < 0:
@@ -259,9 +260,7 @@ def _arclength_curve(start, tangent0, solve, w_index, speed_lo, speed_hi, max_dw
         out.append((x, data_new))
         if abs(w_new - speed_hi) <= 1e-9 * abs(speed_hi):
             # on the upper bound to round-off: there exactly, and no second point there
-            row = np.zeros_like(x)
-            row[w_index] = 1.0
-            end = solve(x, row, speed_hi, x)
+            end = solve(x, e_w, speed_hi, x)
             if end is not None:
                 out[-1] = (end[0], end[2])
             break
