@@ -216,8 +216,10 @@ def test_cli_boundaries_of_a_coulomb_preset(tmp_path, capsys):
         assert np.all(np.isfinite(load)) and ds.attrs["note"].startswith("I/II of a set-valued")
         # Coulomb with a linear structure: speed and load enter as their ratio only
         np.testing.assert_allclose(load / ds["speed"].values, load[0] / 0.005, rtol=1e-9)
-    assert main([*base, "--boundary", "II/III"]) == 0
+    png = tmp_path / "b23.png"
+    assert main([*base, "--boundary", "II/III", "--plot", str(png)]) == 0
     assert "no II/III boundary" in capsys.readouterr().out
+    assert png.stat().st_size > 5_000  # the picture says why
     bad = tmp_path / "bad.nc"
     code = main(["continuation", "table-3.1-coulomb", "--speed", "0.03:0.005", "--boundary",
                  "I/II", "--out", str(bad)])  # fmt: skip

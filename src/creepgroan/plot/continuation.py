@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
@@ -165,7 +167,12 @@ def plot_boundary_curve(curve, *, title: str | None = None, ax=None) -> Figure:
     ax.set_xlabel("speed [rad/s]")
     ax.set_ylabel(f"{curve.load_kind.replace('_', ' ')} [{curve.unit}]")
     ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=8)
+    if np.isfinite(curve.load).any():
+        ax.legend(fontsize=8)
+    else:  # no boundary (Coulomb friction has no II/III one): say why
+        ax.set_xlim(curve.speed[0], curve.speed[-1])
+        ax.text(0.5, 0.5, textwrap.fill(curve.note or "no boundary", 60), ha="center",
+                va="center", transform=ax.transAxes)  # fmt: skip
     ax.set_title(title or f"{curve.model_name}: {curve.boundary} boundary by continuation")
     return fig
 
