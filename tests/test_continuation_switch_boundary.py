@@ -226,3 +226,23 @@ def test_cli_boundaries_of_a_coulomb_preset(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("error: --speed:")
     assert not bad.exists()
+
+
+def test_map_without_a_boundary_in_range_keeps_nan_and_says_why(tmp_path, capsys):
+    """A map entirely in region I, its boundary far above (more than ten times the
+    highest pressure the curves look in): neither the grid nor continuation has an I/II
+    boundary; the map is kept, the boundaries are NaN and the reason is printed and stored."""
+    import xarray as xr
+
+    from creepgroan.cli.main import main
+
+    out = tmp_path / "map.nc"
+    argv = ["map", "idealized-brake-coulomb", "--set", "model.type=one-dof", "--speed",
+            "0.5:1:2", "--pressure", "0.02:0.1:3", "--boundaries", "continuation", "--out",
+            str(out), "--workers", "1"]  # fmt: skip
+    assert main(argv) == 0
+    assert "no I/II curve" in capsys.readouterr().err
+    with xr.open_dataset(out) as ds:
+        assert np.all(np.isnan(ds["boundary_12"].values))
+        assert np.all(np.isnan(ds["boundary_12_grid"].values))
+        assert "no I/II curve" in ds.attrs["boundaries_note"]

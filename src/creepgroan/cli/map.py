@@ -125,6 +125,8 @@ def run(args) -> int:
             from creepgroan.analysis.continuation import continuation_boundaries
 
             ds = continuation_boundaries(model, ds)
+            if ds.attrs["boundaries_note"]:
+                _notice(f"continuation boundaries: {ds.attrs['boundaries_note']}")
         if out is not None:
             write_netcdf(ds, out)
         if plot is not None:

@@ -649,9 +649,9 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
     The grid's own boundaries are kept as ``boundary_12_grid`` and ``boundary_23_grid``.
     Each curve starts at the lowest of the map's speeds where its boundary lies in the
     map's load range (NaN below it), passes every map speed exactly and ends at the
-    highest; a curve that can start at none of them is an error. The attribute
-    ``boundaries_note`` holds what the curves say about themselves (a set-valued law's
-    I/II end, or why there is no II/III boundary).
+    highest; a curve that can start at none of them is NaN, with the reason. The
+    attribute ``boundaries_note`` holds what the curves say about themselves (a
+    set-valued law's I/II end, why there is no II/III boundary, why a curve is missing).
     """
     speeds = np.asarray(ds["speed"].values, dtype=float)
     if speeds.size < 2:
@@ -672,11 +672,13 @@ def continuation_boundaries(model: BrakeModel, ds: xr.Dataset, **kw) -> xr.Datas
                 break
             except ParameterError as exc:
                 first_error = first_error or exc
+        out[f"{name}_grid"] = ds[name].copy()
         if curve is None:
-            raise first_error
+            notes.append(f"no {which} curve: {first_error.what}")
+            out[name] = ("speed", np.full(speeds.size, np.nan), ds[name].attrs)
+            continue
         if curve.note:
             notes.append(curve.note)
-        out[f"{name}_grid"] = ds[name].copy()
         out[name] = ("speed", _load_at(curve, speeds), ds[name].attrs)
     out.attrs["boundaries"] = "continuation"
     out.attrs["boundaries_note"] = "; ".join(notes)
