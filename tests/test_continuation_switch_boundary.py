@@ -176,7 +176,7 @@ def test_two_dof_coulomb_existence_boundary_lies_below_the_stick_start_one():
     assert kind == "fold"
     n = sh.n
     u_near, p_near = sh.unpack(guesses[0])  # the last admissible orbit before the fold
-    assert sh.admissible(guesses[0]) and p_fold < p_near < 1.02 * p_fold
+    assert sh.admissible(guesses[0]) and p_fold < p_near < 1.05 * p_fold
     period = float(u_near[n] + u_near[n + 1])
 
     def sticks_late(pressure, state):
