@@ -16,6 +16,11 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[test]'
+	@# The editable install leaves src/ without bytecode; where PYTHONDONTWRITEBYTECODE is
+	@# set nothing writes it later, and every command would compile the package's sources
+	@# (a tenth of the start-up of `creepgroan simulate`). Python checks each file against
+	@# its source, so an edited module is compiled afresh, never run stale.
+	$(BIN)/python -m compileall -q src
 	touch $(STAMP)
 
 demo: $(STAMP)

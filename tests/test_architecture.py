@@ -48,6 +48,10 @@ CALL_TIME = (
     "scipy.signal",
     # only for MATLAB files (it loads scipy.sparse; every command writing NetCDF would pay)
     "scipy.io",
+    # xarray (and pandas) only where a Dataset is made or read: `simulate --out x.nc` builds
+    # and writes its result without them (creepgroan._dataset, io/netcdf.py)
+    "xarray",
+    "h5netcdf",
 )
 
 #: Modules whose function-level imports are deliberate (start-up, cycle breaking), with why.

@@ -69,19 +69,38 @@ def test_simulate_path_builds_and_writes_a_dataset_without_probing_libraries(tmp
     out = tmp_path / "x.nc"
     code = (
         "import numpy as np\n"
+        "import xarray as xr\n"
         "import creepgroan.simulation, creepgroan.signals.stickslip\n"
         "from creepgroan.io.netcdf import read_netcdf, write_netcdf\n"
         "from creepgroan.signals.spectrum import dominant_frequency\n"
         "t = np.arange(4000) / 2000.0\n"
         "x = np.sin(2 * np.pi * 36.25 * t)\n"
         "assert abs(dominant_frequency(x, 2000.0) - 36.25) < 0.02\n"
-        "ds = creepgroan.simulation.xr.Dataset({'a': ('time', x, {'units': 'rad'})},"
+        "ds = xr.Dataset({'a': ('time', x, {'units': 'rad'})},"
         " coords={'time': t})\n"
         f"write_netcdf(ds, {str(out)!r})\n"
         f"assert read_netcdf({str(out)!r}).equals(ds)"
     )
     probed = ("scipy.signal", "scipy.io", "dask", "distributed", "pint")
     assert _imported_after(code, probed) == []
+
+
+def test_simulate_writes_netcdf_without_xarray_or_pandas(tmp_path):
+    """`simulate --out x.nc` builds its result as plain parts and writes them through
+    h5netcdf: xarray and pandas (most of its start-up otherwise) stay unloaded. The file is
+    one xarray reads, with the simulation's variables."""
+    out = tmp_path / "x.nc"
+    argv = ["simulate", "idealized-brake", "--duration", "0.05", "--out", str(out)]
+    code = (
+        "import contextlib, io\n"
+        "from creepgroan.cli.main import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    assert main({argv!r}) == 0"
+    )
+    assert _imported_after(code, ("xarray", "pandas", "scipy.io", "matplotlib")) == []
+    ds = creepgroan.read_netcdf(out)
+    assert ds.sizes["time"] == 1001 and ds["torsion_angle"].attrs["units"] == "rad"
+    assert ds["stick"].dtype == bool and "[friction]" in ds.attrs["model_toml"]
 
 
 def test_import_creepgroan_is_light():

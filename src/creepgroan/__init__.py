@@ -9,9 +9,11 @@ simulating needs when it is first used. ``__init__.pyi`` lists the names for
 editors and type checkers.
 """
 
+from creepgroan import _xarray
 from creepgroan._lazy import attach
 
 _getattr, __dir__, __all__ = attach(__name__, __file__, eager=("__version__",))
+_xarray.install_on_import()  # xarray, once imported, without probes for unloaded libraries
 
 
 def __getattr__(name: str):

@@ -10,23 +10,20 @@ imported by someone, and asks xarray's own probe from then on. Likewise its test
 collection answers "no", and its question for the active dask scheduler (asked by
 ``Dataset.to_netcdf``, which imports dask and ``dask.distributed`` for it) answers "none",
 while dask is not imported. Where xarray's internals differ from what this expects nothing
-is changed (xarray then probes as usual). Imported by the modules that build or write
-Datasets (:mod:`creepgroan.simulation`, :mod:`creepgroan.io.netcdf`).
+is changed (xarray then probes as usual).
+
+:func:`install_on_import` (called by ``import creepgroan``) runs :func:`install` right after
+whoever first imports xarray has imported it, or at once where xarray is imported already:
+a command that never builds a Dataset (``creepgroan simulate --out x.nc``) never imports
+xarray, and every module that does gets it installed.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 
-import xarray as xr
-
-try:
-    from xarray.backends import locks, writers
-    from xarray.namedarray import pycompat, utils
-except ImportError:  # pragma: no cover - xarray internals moved: probe as usual
-    locks = writers = pycompat = utils = None
-
-__all__ = ["install", "xr"]
+__all__ = ["install", "install_on_import"]
 
 _LIBRARIES = ("dask", "pint", "sparse", "cupy", "cubed")
 
@@ -59,6 +56,11 @@ class _UntilImported:
 def install() -> None:
     """Defer xarray's duck-array probes of the libraries not imported yet (idempotent)."""
     try:
+        from xarray.backends import locks, writers
+        from xarray.namedarray import pycompat, utils
+    except ImportError:  # pragma: no cover - xarray internals moved: probe as usual
+        return
+    try:
         cache = pycompat._cached_duck_array_modules
         probe = pycompat.DuckArrayModule
     except AttributeError:  # pragma: no cover - xarray internals moved
@@ -89,4 +91,42 @@ def _unless_dask(module, name: str, answer) -> None:
     setattr(module, name, wrapper)
 
 
-install()
+class _InstallAfterImport:
+    """A ``sys.meta_path`` finder for ``xarray`` alone: the module's loader, wrapped so that
+    :func:`install` runs once the module has been executed. It takes itself off the path at
+    its first use."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname != "xarray":
+            return None
+        if self in sys.meta_path:
+            sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(fullname)
+        if spec is not None and spec.loader is not None:
+            spec.loader = _InstallingLoader(spec.loader)
+        return spec
+
+
+class _InstallingLoader:
+    """xarray's own loader, then :func:`install` (everything else asked of the original)."""
+
+    def __init__(self, loader) -> None:
+        self._loader = loader
+
+    def create_module(self, spec):
+        return self._loader.create_module(spec)
+
+    def exec_module(self, module) -> None:
+        self._loader.exec_module(module)
+        install()
+
+    def __getattr__(self, name: str):
+        return getattr(self._loader, name)
+
+
+def install_on_import() -> None:
+    """Run :func:`install` when xarray is imported (now, if it is imported already)."""
+    if "xarray" in sys.modules:
+        install()
+    elif not any(isinstance(f, _InstallAfterImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _InstallAfterImport())

@@ -10,11 +10,12 @@ from __future__ import annotations
 import itertools
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
-from creepgroan import _numba, _xarray
+from creepgroan import _numba
+from creepgroan._dataset import DatasetDescription, Variable
 from creepgroan._validate import instance, real, real_positive, tolerance
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
@@ -23,6 +24,9 @@ from creepgroan.models.serialize import dump_model
 from creepgroan.progress import Progress
 from creepgroan.solvers.smooth import DEFAULT_SOLVER, CompiledSystem, integrate, raise_failure
 from creepgroan.solvers.switch import solve_switch
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "INITIAL_STATES",
@@ -33,10 +37,11 @@ __all__ = [
     "model_attributes",
     "run_system",
     "simulate",
+    "simulate_description",
     "to_dataset",
+    "to_description",
 ]
 
-_xarray.install()  # xarray without probes for array libraries nobody imported (idempotent)
 _numba.install()  # cached kernels load without the refresh of Numba's whole compiler
 
 #: The initial states ``simulate`` knows (``--initial``).
@@ -239,6 +244,46 @@ def simulate(
     xarray.Dataset
         See ``docs/dataset-schema.md``.
     """
+    return simulate_description(
+        model,
+        duration,
+        speed=speed,
+        pressure=pressure,
+        normal_force=normal_force,
+        initial=initial,
+        sample_rate=sample_rate,
+        rtol=rtol,
+        atol=atol,
+        stick_tolerance=stick_tolerance,
+        progress=progress,
+        solver=solver,
+        force=force,
+    ).to_xarray()
+
+
+def simulate_description(
+    model: BrakeModel,
+    duration: float = 1.0,
+    *,
+    speed: float | Schedule | None = None,
+    pressure: float | Schedule | None = None,
+    normal_force: float | Schedule | None = None,
+    initial: str = "stick",
+    sample_rate: float = 20_000.0,
+    rtol: float = 1e-8,
+    atol=None,
+    stick_tolerance: float = 0.01,
+    progress: Progress | None = None,
+    solver=None,
+    force: bool = False,
+) -> DatasetDescription:
+    """:func:`simulate`, its result as the plain parts of the Dataset.
+
+    The parameters are those of :func:`simulate`. The result is what
+    :func:`creepgroan.io.netcdf.write_netcdf` writes without importing xarray, and what
+    :meth:`~creepgroan._dataset.DatasetDescription.to_xarray` makes the Dataset of
+    :func:`simulate` from.
+    """
     instance("model", model, BrakeModel, "a BrakeModel (creepgroan.load_model or load_preset)")
     duration = real_positive("duration", duration, " s")
     sample_rate = real_positive("sample_rate", sample_rate, " Hz")
@@ -267,7 +312,7 @@ def simulate(
         states = run_system(system, init.state, times, rtol, atol, progress, solver)
         stick = friction = None
         solver = solver.name
-    ds = to_dataset(model, system, times, states, stick, friction, stick_tolerance)
+    ds = to_description(model, system, times, states, stick, friction, stick_tolerance)
     ds.attrs.update(
         {
             "initial": initial,
@@ -385,6 +430,24 @@ def to_dataset(
 ) -> xr.Dataset:
     """The simulation Dataset (``docs/dataset-schema.md``) of sampled states.
 
+    The parameters are those of :func:`to_description`, whose parts make the Dataset.
+    """
+    return to_description(
+        model, system, times, states, stick, friction, stick_tolerance
+    ).to_xarray()
+
+
+def to_description(
+    model: BrakeModel,
+    system: CompiledSystem,
+    times: np.ndarray,
+    states: np.ndarray,
+    stick: np.ndarray | None = None,
+    friction: np.ndarray | None = None,
+    stick_tolerance: float = 0.01,
+) -> DatasetDescription:
+    """The parts of the simulation Dataset (``docs/dataset-schema.md``) of sampled states.
+
     Parameters
     ----------
     model : BrakeModel
@@ -431,14 +494,12 @@ def to_dataset(
     data["normal_force"] = nf
     if model.operating.pressure is not None:
         data["pressure"] = model.operating.pressure(times)
-    ds = xr.Dataset(
-        {k: ("time", v, _attributes(k, law)) for k, v in data.items() if k != "stick"},
-        coords={"time": ("time", times, {"units": "s", "long_name": "time"})},
-    )
-    ds["stick"] = ("time", data["stick"], {"long_name": "contact sticks"})
-    ds.attrs.update(model_attributes(model))
-    ds.attrs["creepgroan_version"] = __version__
-    return ds
+    flag = data.pop("stick")
+    variables = {k: Variable("time", v, _attributes(k, law)) for k, v in data.items()}
+    variables["time"] = Variable("time", times, {"units": "s", "long_name": "time"})
+    variables["stick"] = Variable("time", flag, {"long_name": "contact sticks"})
+    attrs = {**model_attributes(model), "creepgroan_version": __version__}
+    return DatasetDescription(variables, {"time"}, attrs)
 
 
 def model_attributes(model: BrakeModel) -> dict:

@@ -61,7 +61,7 @@ def run(args) -> int:
     from creepgroan.errors import ParameterError
     from creepgroan.io.netcdf import write_netcdf
     from creepgroan.io.presets import resolve_model
-    from creepgroan.simulation import INITIAL_STATES, check_samples, simulate
+    from creepgroan.simulation import INITIAL_STATES, check_samples, simulate_description
 
     duration = number("--duration", args.duration, positive=True)
     sample_rate = number("--sample-rate", args.sample_rate, positive=True)
@@ -83,7 +83,8 @@ def run(args) -> int:
         pressure = level("--pressure", args.pressure, duration)
         normal_force = level("--normal-force", args.normal_force, duration)
         with ProgressBar("simulate", "s", enabled=duration >= 5) as progress:
-            ds = simulate(
+            # the Dataset's parts: written to NetCDF without importing xarray (start-up)
+            ds = simulate_description(
                 model,
                 duration,
                 speed=speed,
@@ -102,7 +103,9 @@ def run(args) -> int:
             from creepgroan.cli._args import pair
             from creepgroan.plot.simulation import save_simulation_plots
 
-            save_simulation_plots(ds, plots, time_range=pair("--time-range", args.time_range))
+            save_simulation_plots(
+                ds.to_xarray(), plots, time_range=pair("--time-range", args.time_range)
+            )
     from creepgroan.signals.stickslip import summarize
 
     print(summarize(ds).line())

@@ -19,6 +19,14 @@
   MATLAB variable (names made valid identifiers), with the structs ``units``,
   ``long_names``, ``dims`` and ``attrs``.
 
+Every NetCDF file is written by one code path: the result is taken apart into a
+:class:`~creepgroan._dataset.DatasetDescription` (a simulation hands one over directly),
+which gets the attributes above (:func:`netcdf_ready`); a description of numbers is then
+written through h5netcdf's own API, the same calls xarray's writer makes with that engine
+(without importing xarray and pandas, which would take most of the start-up time of
+``creepgroan simulate --out x.nc``), anything else (text, times, a re-written file's
+encodings) by xarray's writer.
+
 The command line and the model of the running command come from :data:`PROVENANCE`
 (set by the CLI); outside the CLI ``history`` is the interpreter's ``sys.argv``.
 """
@@ -36,14 +44,17 @@ import shlex
 import sys
 import uuid
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
-from creepgroan import _xarray  # noqa: F401 - xarray without probes for unloaded array libraries
+from creepgroan._dataset import DatasetDescription, Variable
 from creepgroan._version import __version__
 from creepgroan.errors import ParameterError
 from creepgroan.io._hdf5 import truncation
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 ENGINE = "h5netcdf"
 
@@ -98,11 +109,11 @@ def check_writable(path: str | Path, where: str = "out") -> Path:
     return path
 
 
-def _model_toml(ds: xr.Dataset) -> str | None:
+def _model_toml(attrs: dict) -> str | None:
     for key in ("model_toml", "model"):
-        if isinstance(ds.attrs.get(key), str) and "[" in ds.attrs[key]:
+        if isinstance(attrs.get(key), str) and "[" in attrs[key]:
             return None  # the result carries it already
-    if any(str(k).startswith("model_toml.") for k in ds.attrs):
+    if any(str(k).startswith("model_toml.") for k in attrs):
         return None
     source = (PROVENANCE.get() or {}).get("model_toml")
     return source() if callable(source) else source
@@ -118,7 +129,14 @@ def _history() -> str:
 _MAP_AXES = ("speed", "pressure", "normal_force")
 
 
-def with_provenance(ds: xr.Dataset) -> xr.Dataset:
+def _described(ds: xr.Dataset | DatasetDescription) -> DatasetDescription:
+    """``ds`` as a :class:`~creepgroan._dataset.DatasetDescription` of its own (a copy)."""
+    if isinstance(ds, DatasetDescription):
+        return ds.copy()
+    return DatasetDescription.from_xarray(ds)
+
+
+def with_provenance(ds: xr.Dataset | DatasetDescription):
     """``ds`` with the CF attributes of the module docstring added (a copy; values kept).
 
     Variables without ``units`` get them from :data:`KNOWN`; ``"1"`` when they hold flags,
@@ -126,28 +144,39 @@ def with_provenance(ds: xr.Dataset) -> xr.Dataset:
     of mixed units: an envelope's corners, polynomial coefficients). Without ``long_name``,
     their name in words. The map loads
     (``pressure`` or ``normal_force`` beside the other) are made coordinates.
+
+    An ``xarray.Dataset`` gives a Dataset, a
+    :class:`~creepgroan._dataset.DatasetDescription` a description: every writer takes its
+    attributes from here.
     """
-    out = ds.copy()
+    out = _provenance(_described(ds))
+    return out if isinstance(ds, DatasetDescription) else out.to_xarray()
+
+
+def _provenance(out: DatasetDescription) -> DatasetDescription:
+    """:func:`with_provenance` on a description of its own (changed in place, returned)."""
+    original = dict(out.attrs)
+    data_vars = out.data_vars
     for load in ("pressure", "normal_force"):
         # on a map's axes (normal_force over pressure): a coordinate of the other load
-        var = out.data_vars.get(load)
+        var = data_vars.get(load)
         if var is not None and var.ndim >= 1 and set(var.dims) <= set(_MAP_AXES):
-            out = out.set_coords(load)
+            out.set_coords([load])
     now = datetime.datetime.now(datetime.UTC).replace(microsecond=0)
     stamp = now.isoformat().replace("+00:00", "Z")
     history = f"{stamp} {_history()}"
-    if ds.attrs.get("history"):
-        history = f"{ds.attrs['history']}\n{history}"
+    if original.get("history"):
+        history = f"{original['history']}\n{history}"
     out.attrs.update(
         {
             "Conventions": CONVENTIONS,
             "history": history,
-            "date_created": ds.attrs.get("date_created", stamp),
+            "date_created": original.get("date_created", stamp),
             "source": f"creepgroan {__version__}",
         }
     )
-    out.attrs.setdefault("title", str(ds.attrs.get("model_name", "")) or "creepgroan result")
-    toml = _model_toml(ds)
+    out.attrs.setdefault("title", str(original.get("model_name", "")) or "creepgroan result")
+    toml = _model_toml(original)
     if toml:
         out.attrs["model_toml"] = toml
     for name, var in out.variables.items():
@@ -169,16 +198,17 @@ def _has_time_encoding(var) -> bool:
     return var.dtype.kind in "mM"
 
 
-def _encodable(ds: xr.Dataset) -> xr.Dataset:
-    out = ds.copy()
-    for name, var in ds.variables.items():
+def _encodable(out: DatasetDescription) -> DatasetDescription:
+    """Flags (bool) as int8 with CF flag attributes; bool attributes as int, None dropped
+    (in place, returned)."""
+    for name, var in out.variables.items():
         if var.dtype == bool:
             attrs = dict(var.attrs)
             attrs.update(
                 {"flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "false true"}
             )
             attrs["creepgroan_dtype"] = "bool"
-            out[name] = (var.dims, var.values.astype(np.int8), attrs)
+            out.variables[name] = Variable(var.dims, var.values.astype(np.int8), attrs)
     for key, value in list(out.attrs.items()):
         if isinstance(value, bool):
             out.attrs[key] = int(value)
@@ -240,20 +270,19 @@ def _compressible(var) -> bool:
     return var.dtype.kind in "fiub" and var.size > COMPRESS_MIN
 
 
-def _quantized(ds: xr.Dataset, digits: int) -> xr.Dataset:
-    """``ds`` with its compressed float data variables (not coordinates) BitRounded, and the
-    CF 1.11 quantization attributes."""
+def _quantized(out: DatasetDescription, digits: int) -> DatasetDescription:
+    """The compressed float data variables (not coordinates) BitRounded, with the CF 1.11
+    quantization attributes (in place, returned)."""
     nsb = significant_bits(digits)
-    out = ds.copy()
     done = False
-    for name, var in ds.data_vars.items():
+    for name, var in out.data_vars.items():
         if var.dtype.kind == "f" and var.dtype.itemsize in (4, 8) and _compressible(var):
             attrs = dict(var.attrs)
             attrs.update({"quantization": QUANTIZATION_VARIABLE, "quantization_nsb": nsb})
-            out[name] = (var.dims, bitround(var.values, nsb), attrs)
+            out.variables[name] = Variable(var.dims, bitround(var.values, nsb), attrs)
             done = True
     if done:
-        out[QUANTIZATION_VARIABLE] = (
+        out.variables[QUANTIZATION_VARIABLE] = Variable(
             (),
             np.int8(0),
             {
@@ -266,7 +295,7 @@ def _quantized(ds: xr.Dataset, digits: int) -> xr.Dataset:
     return out
 
 
-def _compression(ds: xr.Dataset) -> dict:
+def _compression(ds: DatasetDescription) -> dict:
     return {
         name: {"compression": "gzip", "compression_opts": GZIP_LEVEL, "shuffle": True}
         for name, var in ds.variables.items()
@@ -274,12 +303,131 @@ def _compression(ds: xr.Dataset) -> dict:
     }
 
 
-def _write_nc(ds: xr.Dataset, tmp: str) -> None:
-    ds = _encodable(with_provenance(ds))
+def netcdf_ready(ds: xr.Dataset | DatasetDescription) -> DatasetDescription:
+    """What the NetCDF writer stores of ``ds``: its provenance and CF attributes
+    (:func:`with_provenance`), flags as int8, and with ``--significant-digits`` the
+    quantized float variables (a description of its own; values shared where unchanged)."""
+    out = _encodable(_provenance(_described(ds)))
     digits = SIGNIFICANT_DIGITS.get()
     if digits is not None:
-        ds = _quantized(ds, digits)
-    ds.to_netcdf(tmp, engine=ENGINE, encoding=_compression(ds))
+        out = _quantized(out, digits)
+    return out
+
+
+def _write_nc(ds: xr.Dataset | DatasetDescription, tmp: str) -> None:
+    ready = netcdf_ready(ds)
+    if _h5netcdf_writable(ready):
+        _write_h5netcdf(ready, tmp)
+    else:
+        _write_xarray(ready, tmp)
+
+
+def _write_xarray(ready: DatasetDescription, tmp: str) -> None:
+    """xarray's NetCDF writer: for what :func:`_write_h5netcdf` does not write (text, times,
+    encodings a file was read with, CF cell bounds)."""
+    ready.to_xarray().to_netcdf(tmp, engine=ENGINE, encoding=_compression(ready))
+
+
+#: Variable attributes that xarray's writer reads as instructions (masks, scaling, cell
+#: bounds, coordinates): a dataset holding one goes through :func:`_write_xarray`.
+_ENCODING_ATTRIBUTES = frozenset(
+    {
+        "_FillValue",
+        "missing_value",
+        "scale_factor",
+        "add_offset",
+        "dtype",
+        "calendar",
+        "coordinates",
+        "bounds",
+        "grid_mapping",
+        "climatology",
+        "_Unsigned",
+    }
+)
+
+
+def _plain_attribute(value) -> bool:
+    if isinstance(value, str | int | float | np.integer | np.floating):
+        return not isinstance(value, bool | np.bool_)
+    return isinstance(value, np.ndarray) and value.ndim <= 1 and value.dtype.kind in "iuf"
+
+
+def _plain_name(name) -> bool:
+    return isinstance(name, str) and name != "" and not any(c in name for c in "/ ")
+
+
+def _h5netcdf_writable(ds: DatasetDescription) -> bool:
+    """Whether :func:`_write_h5netcdf` writes ``ds`` as xarray's writer would: numbers
+    only (flags are int8 by now), no encoding a file was read with, no attribute that
+    xarray's writer would act on, plain attribute values and names."""
+    if ds.encoding or "coordinates" in ds.attrs:
+        return False
+    if not all(_plain_name(k) and _plain_attribute(v) for k, v in ds.attrs.items()):
+        return False
+    for name, var in ds.variables.items():
+        if var.encoding or var.dtype.kind not in "iuf" or not _plain_name(name):
+            return False
+        if not all(map(_plain_name, var.dims)):
+            return False
+        if _ENCODING_ATTRIBUTES & set(var.attrs):
+            return False
+        if not all(_plain_name(k) and _plain_attribute(v) for k, v in var.attrs.items()):
+            return False
+    return True
+
+
+def _coordinates_attributes(ds: DatasetDescription) -> tuple[dict[str, str], str | None]:
+    """The CF ``coordinates`` attributes of the variables, and the global one, as xarray's
+    writer makes them: each variable (not a coordinate itself) names the non-dimension
+    coordinates whose dimensions it has, in sorted order; those no variable names go into
+    the global attribute."""
+    sizes = ds.sizes
+    auxiliary = {k for k in ds.coord_names if k not in sizes}
+    named: dict[str, str] = {}
+    written: set[str] = set()
+    for name, var in ds.variables.items():
+        if name in auxiliary or name in var.dims:
+            continue
+        mine = sorted(c for c in auxiliary if set(ds.variables[c].dims) <= set(var.dims))
+        if mine:
+            named[name] = " ".join(mine)
+            written.update(mine)
+    rest = auxiliary - written
+    return named, (" ".join(sorted(rest)) if rest else None)
+
+
+def _write_h5netcdf(ds: DatasetDescription, tmp: str) -> None:
+    """Write a description that :func:`_h5netcdf_writable` accepts through h5netcdf, as
+    xarray's writer does with the same library (engine ``h5netcdf``): global attributes,
+    dimensions in order of first use, then each variable (NaN as the fill value of float
+    variables, the shuffle filter and gzip on the compressed ones, none on scalars), its
+    attributes and its values. xarray is not imported: this is the path that keeps
+    ``creepgroan simulate --out x.nc`` quick."""
+    import h5netcdf
+
+    compression = _compression(ds)
+    coordinates, global_coordinates = _coordinates_attributes(ds)
+    attrs = dict(ds.attrs)
+    if global_coordinates is not None:
+        attrs["coordinates"] = global_coordinates
+    with h5netcdf.File(tmp, "w", format="NETCDF4") as nc:
+        for key, value in attrs.items():
+            nc.attrs[key] = value
+        for dim, n in ds.sizes.items():
+            nc.dimensions[dim] = n
+        for name, var in ds.variables.items():
+            fill = var.dtype.type(np.nan) if var.dtype.kind == "f" else None
+            kwargs = compression.get(name, {}) if var.shape else {}
+            target = nc.create_variable(
+                name, dimensions=var.dims, dtype=var.dtype, fillvalue=fill, **kwargs
+            )
+            var_attrs = dict(var.attrs)
+            if name in coordinates:
+                var_attrs["coordinates"] = coordinates[name]
+            for key, value in var_attrs.items():
+                target.attrs[key] = value
+            target[...] = var.values
 
 
 def _column(name, var) -> str:
@@ -287,7 +435,7 @@ def _column(name, var) -> str:
     return f"{name} [{unit}]" if unit not in (None, "", "1") else str(name)
 
 
-def _attribute_lines(ds: xr.Dataset) -> list[str]:
+def _attribute_lines(ds) -> list[str]:
     lines = []
     for key, value in ds.attrs.items():
         text = str(value).replace("\r", "")
@@ -299,8 +447,8 @@ def _attribute_lines(ds: xr.Dataset) -> list[str]:
     return lines
 
 
-def _write_csv(ds: xr.Dataset, tmp: str) -> None:
-    ds = with_provenance(ds)
+def _write_csv(ds: xr.Dataset | DatasetDescription, tmp: str) -> None:
+    ds = _provenance(_described(ds)).to_xarray()  # the table is pandas' (xarray's)
     data = [n for n, v in ds.data_vars.items() if v.ndim >= 1 and v.dtype.kind in "fiub"]
     if not data:
         raise ParameterError(tmp, "nothing to write as CSV: the result has no array variables")
@@ -344,8 +492,8 @@ def _matlab_value(values):
     return values
 
 
-def _write_mat(ds: xr.Dataset, tmp: str) -> None:
-    ds = with_provenance(ds)
+def _write_mat(ds: xr.Dataset | DatasetDescription, tmp: str) -> None:
+    ds = _provenance(_described(ds))
     taken = {"units", "long_names", "dims", "attrs"}
     out: dict = {}
     units, long_names, dims = {}, {}, {}
@@ -372,10 +520,14 @@ def _write_mat(ds: xr.Dataset, tmp: str) -> None:
 WRITERS = {".csv": _write_csv, ".mat": _write_mat}
 
 
-def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
+def write_netcdf(ds: xr.Dataset | DatasetDescription, path: str | Path) -> Path:
     """Write ``ds`` to ``path`` atomically: a reader never sees a half-written file.
 
     The format follows the suffix (``.nc``, ``.csv``, ``.mat``; see the module docstring).
+    ``ds`` is an ``xarray.Dataset`` or its plain parts
+    (:class:`~creepgroan._dataset.DatasetDescription`); a NetCDF file of numbers is written
+    through h5netcdf without xarray (:func:`_write_h5netcdf`), the same file xarray's
+    writer makes of it (which writes text, times and re-written files).
     """
     path = check_writable(path)
     write = WRITERS.get(path.suffix.lower(), _write_nc)
@@ -427,6 +579,7 @@ def read_netcdf(path: str | Path) -> xr.Dataset:
     if not path.is_file():
         raise ParameterError(str(path), "no such file")
     import h5py
+    import xarray as xr
 
     try:
         hdf5 = h5py.is_hdf5(path)

@@ -233,14 +233,25 @@ def _sample_rate(ds) -> float:
     return float(rate)
 
 
+def _in_window(var, window: slice) -> np.ndarray:
+    """The values of a variable over ``window`` of its ``time`` dimension."""
+    values = np.asarray(var.values)
+    if "time" not in var.dims:
+        return values
+    index = [slice(None)] * values.ndim
+    index[tuple(var.dims).index("time")] = window
+    return values[tuple(index)]
+
+
 def summarize(ds, *, min_samples: int = 1) -> Summary:
     """Condense a simulation Dataset into a :class:`Summary`.
 
     Parameters
     ----------
-    ds : xarray.Dataset
+    ds : xarray.Dataset or DatasetDescription
         A simulation result (``docs/dataset-schema.md``) with ``torsion_angle`` [rad] and,
-        normally, ``stick``.
+        normally, ``stick`` (:func:`creepgroan.simulation.simulate_description` gives its
+        parts without xarray).
     min_samples : int, default 1
         Passed to :func:`count_cycles` to ignore chatter of the stick flag.
 
@@ -251,13 +262,13 @@ def summarize(ds, *, min_samples: int = 1) -> Summary:
     """
     if "torsion_angle" not in ds:
         raise ParameterError("torsion_angle", "the Dataset has no torsion_angle variable")
-    window = ds.isel(time=analysis_window(ds))
-    angle = np.asarray(window["torsion_angle"].values, dtype=float)
+    window = analysis_window(ds)
+    angle = np.asarray(_in_window(ds["torsion_angle"], window), dtype=float)
     if angle.size == 0:
         raise ParameterError("time", "the Dataset has no samples")
     peak_to_peak = float(np.ptp(angle)) if np.all(np.isfinite(angle)) else math.nan
-    if "stick" in window:
-        flag = window["stick"]
+    if "stick" in ds:
+        flag = _in_window(ds["stick"], window)
         fraction = stick_fraction(flag)
         n_cycles = count_cycles(flag, min_samples=min_samples)
     else:
