@@ -14,11 +14,16 @@ measured the same way in the same run:
 * the same simulation with Numba's own loading of cached kernels (the full refresh of its
   compiler before the first load, :mod:`creepgroan._numba` not installed): the baseline of
   the ratio printed last.
+
+The first line also says how many of the package's modules have current bytecode
+(``__pycache__``): without it every process compiles the sources it imports (an editable
+install where ``PYTHONDONTWRITEBYTECODE`` is set; ``make`` byte-compiles ``src``).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import resource
 import subprocess
@@ -52,14 +57,37 @@ def best_wall(cmd: list[str], runs: int) -> tuple[float, float]:
     return best, best_cpu
 
 
+def bytecode_state() -> tuple[int, int]:
+    """(modules with bytecode matching their source, modules) of the creepgroan package,
+    found without importing it (the pyc header holds the source's mtime and size)."""
+    spec = importlib.util.find_spec("creepgroan")
+    root = Path(spec.origin).parent
+    sources = sorted(root.rglob("*.py"))
+    current = 0
+    for source in sources:
+        cached = Path(importlib.util.cache_from_source(str(source)))
+        try:
+            header = cached.read_bytes()[:16]
+        except OSError:
+            continue
+        stat = source.stat()
+        stamp = int.from_bytes(header[8:12], "little"), int.from_bytes(header[12:16], "little")
+        magic_ok = header[:4] == importlib.util.MAGIC_NUMBER
+        if magic_ok and stamp == (int(stat.st_mtime) & 0xFFFFFFFF, stat.st_size & 0xFFFFFFFF):
+            current += 1
+    return current, len(sources)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     args = ap.parse_args()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    current, modules = bytecode_state()
     print(
         f"creepgroan start-up, best of {args.runs} fresh processes (wall); "
-        f"{os.cpu_count()} CPUs, load average at start {load:.1f}"
+        f"{os.cpu_count()} CPUs, load average at start {load:.1f}; "
+        f"bytecode current for {current} of {modules} modules"
     )
     with tempfile.TemporaryDirectory() as tmp:
         out = str(Path(tmp) / "x.nc")
