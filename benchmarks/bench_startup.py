@@ -12,8 +12,9 @@ measured the same way in the same run:
 * ``creepgroan simulate idealized-brake --speed 0.2 --pressure 9 --duration 2
   --out x.nc`` (target <= 1.2 s), after one untimed run that fills the cache;
 * the same simulation with Numba's own loading of cached kernels (the full refresh of its
-  compiler before the first load, :mod:`creepgroan._numba` not installed): the baseline of
-  the ratio printed last.
+  compiler before the first load, :mod:`creepgroan._numba` not installed), and with the
+  result written by xarray's NetCDF writer (which imports xarray and pandas) instead of
+  through h5netcdf directly: the baselines of the two ratios printed last.
 
 The first line also says how many of the package's modules have current bytecode
 (``__pycache__``): without it every process compiles the sources it imports (an editable
@@ -102,10 +103,20 @@ def main() -> None:
             ("creepgroan --help", [*CLI, "--help"], None),
             ("simulate --duration 2 --out x.nc", sim, 1.2),
         ]
-        plain = "import creepgroan._numba as n, sys; n.install = lambda: None; "
-        plain += "from creepgroan.cli.main import main; sys.exit(main(sys.argv[1:]))"
+        run_main = "from creepgroan.cli.main import main; sys.exit(main(sys.argv[1:]))"
+        plain = "import creepgroan._numba as n, sys; n.install = lambda: None; " + run_main
         rows.append(
             ("simulate, Numba's own cache load", [sys.executable, "-c", plain, *sim[3:]], None)
+        )
+        through = (
+            "import creepgroan.io.netcdf as nc, sys; nc._h5netcdf_writable = lambda ds: False; "
+        )
+        rows.append(
+            (
+                "simulate, xarray's NetCDF writer",
+                [sys.executable, "-c", through + run_main, *sim[3:]],
+                None,
+            )
         )
         times = {}
         for label, cmd, target in rows:
@@ -115,8 +126,11 @@ def main() -> None:
             if target is not None:
                 verdict += "met)" if wall <= target else "NOT met)"
             print(f"  {label:34s} {wall:6.3f} s  (CPU {cpu:6.3f} s){verdict}")
-        (wall, cpu), (wall0, cpu0) = times[rows[-2][0]], times[rows[-1][0]]
-        print(f"  simulate / Numba's own cache load: wall {wall / wall0:.2f}, CPU {cpu / cpu0:.2f}")
+        wall, cpu = times[rows[5][0]]
+        for label, *_ in rows[6:]:
+            wall0, cpu0 = times[label]
+            base = label.removeprefix("simulate, ")
+            print(f"  simulate / {base}: wall {wall / wall0:.2f}, CPU {cpu / cpu0:.2f}")
 
 
 if __name__ == "__main__":
