@@ -122,9 +122,31 @@ def test_map_dataset_schema(tmp_path):
     assert back.stick_slip.dtype == bool
 
 
+#: ``python -c HOLD ARGV...``: ``creepgroan ARGV...`` that never ends the tiles after the
+#: second. A tile takes a tenth of a second: without the hold the map could end between the
+#: second tile on disk and the kill; held, the kill always finds the map half done.
+HOLD = """
+import sys, time
+import creepgroan.analysis.maps as maps
+from creepgroan.cli.main import main
+
+compute_tile = maps.compute_tile
+
+
+def held_tile(model, grid, options, tile):
+    while tile.index >= 2:
+        time.sleep(1.0)
+    return compute_tile(model, grid, options, tile)
+
+
+maps.compute_tile = held_tile
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def _cli_map(args: list[str]) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "creepgroan.cli.main", "map", *args],
+        [sys.executable, "-c", HOLD, "map", *args],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -142,18 +164,42 @@ def test_resume_after_sigkill_gives_the_same_map(tmp_path):
             if tiles.is_dir() and len(list(tiles.glob("tile-?????.npz"))) >= 2:
                 break
             if proc.poll() is not None:
-                pytest.fail("the map finished before it could be killed")
+                pytest.fail("the map ended before it could be killed")
             time.sleep(0.02)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     assert not out.exists()  # nothing half-written
-    done_before = len(list(tiles.glob("tile-?????.npz")))
-    assert 2 <= done_before < 6
+    done_before = sorted(p.name for p in tiles.glob("tile-?????.npz"))
+    assert done_before == ["tile-00000.npz", "tile-00001.npz"]  # the others were held
     assert main(["map", "idealized-brake", *grid, "--out", str(out), "--resume"]) == 0
     assert not tiles.exists()
     a, b = read_netcdf(ref), read_netcdf(out)
     for name in ("region", "max_real_eigenvalue", "amplitude", "boundary_12", "boundary_23"):
         np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+def test_sigterm_while_the_map_is_written_keeps_the_tiles_and_says_resume(
+    tmp_path, monkeypatch, capsys
+):
+    """SIGTERM after the last tile, while the NetCDF file is written: the same one line as
+    during the tiles (the tiles are all kept, ``--resume`` finishes at once), no output."""
+    import creepgroan.io.netcdf
+    from creepgroan.errors import Terminated
+
+    def terminated(ds, path):
+        raise Terminated("terminated (SIGTERM)")
+
+    grid = ["--speed", "0.2:0.3:2", "--pressure", "1:2:2", "--workers", "1"]
+    argv = ["map", "idealized-brake", *grid, "--out", "m.nc"]
+    monkeypatch.chdir(tmp_path)
+    with monkeypatch.context() as m:
+        m.setattr(creepgroan.io.netcdf, "write_netcdf", terminated)
+        assert main(argv) == 143
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "SIGTERM" in err[0] and "--resume" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.nc.tiles"]
+    assert main([*argv, "--resume"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.nc"]
 
 
 def test_resume_refuses_checkpoints_of_another_map(tmp_path, capsys):

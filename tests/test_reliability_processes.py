@@ -4,6 +4,12 @@ Each case runs a small map (3 tiles) as a separate process, breaks it once the f
 is checkpointed, and checks: one ``error:`` line and no traceback, the documented exit
 code, no process of the map left alive (psutil), the finished tiles kept, and that
 ``--resume`` then gives a map bitwise identical to one computed without interruption.
+
+The map process is the real command line with one change (:data:`HOLD`): the tiles after
+the first wait until the test releases them. A tile takes a tenth of a second, so without
+it the last tiles could finish, and the map end, between the first tile on disk and the
+signal; held, the signal always finds one tile finished and the others running, on a
+fast machine as on a loaded one.
 """
 
 from __future__ import annotations
@@ -51,13 +57,42 @@ def _env() -> dict:
     return env
 
 
+#: ``python -c HOLD RELEASE ARGV...``: ``creepgroan ARGV...`` whose tiles after the first
+#: wait until the file RELEASE exists (in the worker processes of the pool, forked with the
+#: change, or of a Dask cluster, which gets the function by value).
+HOLD = """
+import os, sys, time
+import creepgroan.analysis.maps as maps
+from creepgroan.cli.main import main
+
+RELEASE = sys.argv[1]
+
+
+def held_tile(model, grid, options, tile):
+    while tile.index > 0 and not os.path.exists(RELEASE):
+        time.sleep(0.01)
+    compute = getattr(maps, "unheld_compute_tile", maps.compute_tile)  # a Dask worker's is
+    return compute(model, grid, options, tile)
+
+
+maps.unheld_compute_tile, maps.compute_tile = maps.compute_tile, held_tile
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _release(tmp_path: Path) -> None:
+    """Let the held tiles of the map run (a Dask worker finishes its task and can stop)."""
+    (tmp_path / "release").touch()
+
+
 def _start_map(tmp_path: Path, *extra: str) -> subprocess.Popen:
     with open(tmp_path / "stderr.txt", "w") as err:  # the child keeps its own descriptor
         return subprocess.Popen(
             [
                 sys.executable,
-                "-m",
-                "creepgroan.cli.main",
+                "-c",
+                HOLD,
+                str(tmp_path / "release"),
                 "map",
                 MODEL,
                 *GRID,
@@ -100,7 +135,7 @@ def _all_gone(procs: list[psutil.Process]) -> None:
 
 def _resume_and_compare(tmp_path: Path, reference, monkeypatch) -> None:
     kept = sorted(p.name for p in (tmp_path / "m.nc.tiles").glob("tile-?????.npz"))
-    assert kept, "the finished tiles are kept"
+    assert kept == ["tile-00000.npz"], "the finished tile is kept (the others were held)"
     assert not (tmp_path / "m.nc").exists()
     monkeypatch.chdir(tmp_path)
     assert main(["map", MODEL, *GRID, "--out", "m.nc", "--resume", "--workers", "1"]) == 0
@@ -169,13 +204,22 @@ def _start_scheduler(tmp_path, info):
     )
 
 
-def _scheduler_address(info) -> str:
-    """The address the scheduler wrote to ``info`` (waits for the file)."""
+def _scheduler_address(info, scheduler: subprocess.Popen) -> str:
+    """The address the scheduler wrote to ``info``, once the whole file is there.
+
+    The scheduler writes the file in place (no temporary and rename): a file that exists
+    and is not empty may still be incomplete, so wait until it parses.
+    """
     deadline = time.monotonic() + PATIENCE
-    while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    time.sleep(0.2)
-    return json.loads(info.read_text())["address"]
+    while time.monotonic() < deadline:
+        try:
+            return json.loads(info.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            pass
+        if scheduler.poll() is not None:
+            pytest.fail(f"the dask scheduler ended early (exit code {scheduler.returncode})")
+        time.sleep(0.05)
+    pytest.fail("the dask scheduler wrote no address within the patience")
 
 
 def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
@@ -186,16 +230,15 @@ def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
     scheduler = _start_scheduler(tmp_path, info)
     worker = None
     try:
-        address = _scheduler_address(info)
+        address = _scheduler_address(info, scheduler)
         worker = _dask(
             tmp_path,
             "distributed.cli.dask_worker",
             "--scheduler-file",
             str(info),
-            "--nworkers",
-            "1",
             "--nthreads",
             "1",
+            "--no-nanny",  # one worker process, no nanny process to start first
             "--no-dashboard",
         )
         proc = _start_map(tmp_path, "--scheduler", address)
@@ -208,6 +251,7 @@ def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
         assert "lost the scheduler" in line and "--resume" in line
         _all_gone(family)
     finally:
+        _release(tmp_path)
         for p in (scheduler, worker):
             if p is not None and p.poll() is None:
                 p.terminate()
@@ -225,7 +269,7 @@ def test_no_worker_on_the_scheduler_gives_up_after_the_cluster_timeout(
     info = tmp_path / "scheduler.json"
     scheduler = _start_scheduler(tmp_path, info)
     try:
-        address = _scheduler_address(info)
+        address = _scheduler_address(info, scheduler)
         monkeypatch.chdir(tmp_path)
         started = time.monotonic()
         rc = main(["map", MODEL, *GRID, "--out", "m.nc", "--scheduler", address,

@@ -79,13 +79,36 @@ def _env() -> dict:
     return env
 
 
+#: ``python -c HOLD ARGV...``: ``creepgroan ARGV...`` whose sample maps after the first never
+#: end (in the pool's worker processes, forked with the change). A sample map here takes a
+#: fraction of a second: without the hold the study could end between the first sample on
+#: disk and the signal; held, SIGTERM always finds one finished and the others running.
+HOLD = """
+import sys, time
+from creepgroan.analysis.robustness import samples
+from creepgroan.cli.main import main
+
+compute_sample = samples.compute_sample
+
+
+def held_sample(model, grid, options, keys, task):
+    while task.index > 0:
+        time.sleep(1.0)
+    return compute_sample(model, grid, options, keys, task)
+
+
+samples.compute_sample = held_sample
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path, monkeypatch):
     err_path = tmp_path / "stderr.txt"
     with open(err_path, "w") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "creepgroan.cli.main", "robustness", MODEL, *ARGS,
-             "--workers", "2", "--out", "r.nc"],
+            [sys.executable, "-c", HOLD, "robustness", MODEL, *ARGS, "--workers", "2",
+             "--out", "r.nc"],
             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err, env=_env(),
         )  # fmt: skip
     ckpt = tmp_path / "r.nc.samples"
@@ -106,6 +129,7 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
     assert not alive
     assert not (tmp_path / "r.nc").exists()
     kept = len(list(ckpt.glob("tile-?????.npz")))
+    assert kept == 1  # the first (the others were held)
     monkeypatch.chdir(tmp_path)
     done = []
     monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))

@@ -113,6 +113,18 @@ def run(args) -> int:
                 cluster_timeout=cluster_timeout,
                 notify=_notice,
             )
+            bar.close()
+            # An interrupt while the result is written still finds every tile kept.
+            if args.boundaries == "continuation":
+                from creepgroan.analysis.continuation import continuation_boundaries
+
+                ds = continuation_boundaries(model, ds)
+            if out is not None:
+                write_netcdf(ds, out)
+            if plot is not None:
+                from creepgroan.plot.maps import save_map_plot
+
+                save_map_plot(ds, plot)
         except KeyboardInterrupt as exc:
             bar.close()
             outs.rollback()
@@ -121,16 +133,6 @@ def run(args) -> int:
             return 143 if isinstance(exc, Terminated) else 130
         finally:
             bar.close()
-        if args.boundaries == "continuation":
-            from creepgroan.analysis.continuation import continuation_boundaries
-
-            ds = continuation_boundaries(model, ds)
-        if out is not None:
-            write_netcdf(ds, out)
-        if plot is not None:
-            from creepgroan.plot.maps import save_map_plot
-
-            save_map_plot(ds, plot)
     if checkpoint is not None:
         Checkpoints.discard(checkpoint)
     counts = {REGION_NAMES[k]: int((ds.region.values == k).sum()) for k in REGION_NAMES}

@@ -79,7 +79,14 @@ def run(args) -> int:
                 resume=args.resume, cluster_timeout=timeout, force=args.force, progress=bar,
                 notify=lambda text: print(f"robustness: {text}", file=sys.stderr),
             )  # fmt: skip
+            bar.close()
+            # An interrupt while the result is written still finds every sample map kept.
+            if out is not None:
+                write_netcdf(result.to_dataset(), out)
+            if plot is not None:
+                save_figure(result.plot(), plot)
         except KeyboardInterrupt as exc:
+            bar.close()
             outs.rollback()
             term = isinstance(exc, Terminated)
             print(
@@ -90,10 +97,6 @@ def run(args) -> int:
             return 143 if term else 130
         finally:
             bar.close()
-        if out is not None:
-            write_netcdf(result.to_dataset(), out)
-        if plot is not None:
-            save_figure(result.plot(), plot)
     if checkpoint is not None:
         Checkpoints.discard(checkpoint)
     print(result.summary())
