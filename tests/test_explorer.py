@@ -51,17 +51,25 @@ def _workers(proc: subprocess.Popen, count: int = 1, timeout: float = 120.0) -> 
         time.sleep(0.1)
 
 
-def _stop(proc: subprocess.Popen, sig: int) -> tuple[int, str, list]:
-    children = _workers(proc)
-    assert children, "the map's worker processes never started"
+def _stop(proc: subprocess.Popen, sig: int, workers: int) -> tuple[int, str, list]:
+    # All of the pool's workers: they are started one after the other, and a signal sent
+    # once the first is seen would leave the later ones unchecked.
+    children = _workers(proc, workers)
+    assert len(children) == workers, "the map's worker processes never started"
     proc.send_signal(sig)
     try:
         _, err = proc.communicate(timeout=60)
     except subprocess.TimeoutExpired:
         proc.kill()
         raise
-    left = [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
-    return proc.returncode, err, left
+    return proc.returncode, err, [c for c in children if _alive(c)]
+
+
+def _alive(process: psutil.Process) -> bool:
+    try:  # it may end between the two questions
+        return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
 
 
 @pytest.fixture(scope="module")
@@ -212,16 +220,19 @@ def test_the_download_is_the_current_model_as_a_model_file(page):
     assert model.friction.mu_static - model.friction.mu_dynamic == pytest.approx(0.015)
 
 
+#: The server's map workers: one per core, at most one per speed line of the 10 x 10 map.
+SERVER_WORKERS = min(os.cpu_count() or 1, 10)
+
+
 def test_the_map_runs_in_one_worker_process_per_core(server):
     proc, _ = server
-    expected = min(os.cpu_count() or 1, 10)  # at most one per speed line of the 10 x 10 map
-    children = _workers(proc, expected)
-    assert len(children) == (expected if expected > 1 else 0)
+    children = _workers(proc, SERVER_WORKERS)
+    assert len(children) == (SERVER_WORKERS if SERVER_WORKERS > 1 else 0)
 
 
 def test_sigterm_ends_the_server_cleanly(server):
     proc, _ = server
-    code, err, left = _stop(proc, signal.SIGTERM)
+    code, err, left = _stop(proc, signal.SIGTERM, SERVER_WORKERS)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err
     assert left == []
 
@@ -229,7 +240,7 @@ def test_sigterm_ends_the_server_cleanly(server):
 def test_sigint_ends_the_server_cleanly():
     """While the map is computed in worker processes: none is left behind."""
     proc, _ = _start("--coarse", "3", "--fine", "3", "--workers", "2")
-    code, err, left = _stop(proc, signal.SIGINT)
+    code, err, left = _stop(proc, signal.SIGINT, 2)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err
     assert left == []
 
@@ -241,7 +252,7 @@ def test_sigint_ends_the_server_even_when_started_with_sigint_ignored():
         "--coarse", "3", "--fine", "3", "--workers", "2",
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )  # fmt: skip
-    code, err, left = _stop(proc, signal.SIGINT)
+    code, err, left = _stop(proc, signal.SIGINT, 2)
     assert code == 0 and "explore: stopped" in err and "Traceback" not in err
     assert left == []
 
