@@ -175,7 +175,11 @@ def test_compile_notice_on_a_cold_cache_only(tmp_path):
 
     cache = tmp_path / "cache"
     if cache_dir().is_dir():
-        shutil.copytree(cache_dir(), cache)
+        # Not the temporaries of numba (``NAME.tmp.UID``) and of the compile times
+        # (``.NAME.PID``), renamed onto NAME once written: another test process saving to
+        # the shared cache may rename one while it is copied.
+        temporaries = shutil.ignore_patterns("*.tmp.*", ".creepgroan-compile-seconds.json.*")
+        shutil.copytree(cache_dir(), cache, ignore=temporaries)
     removed = []
     for spec in GROUPS["stability"]:
         module, name = spec.split(":")
