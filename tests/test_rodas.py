@@ -826,9 +826,11 @@ def test_step_budget_gives_status_3_quickly(name):
     solver = METHODS[name][0]
     cs, y0 = _stiff_stick_slip()
     integrate(cs, y0, 0.0, 1e-4, solver=solver)  # load (or compile) the kernel outside the timing
-    start = time.perf_counter()
+    # CPU seconds of this process: wall time also counts the other processes of a loaded
+    # machine.
+    start = time.process_time()
     seg = integrate(cs, y0, 0.0, 2.0, rtol=1e-8, max_steps=10, solver=solver)
-    assert time.perf_counter() - start < 5.0
+    assert time.process_time() - start < 5.0
     assert seg.status == 3
     assert "step budget" in seg.message
     assert seg.stats["steps"] == 10

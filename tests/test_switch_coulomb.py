@@ -724,11 +724,13 @@ def test_two_seconds_at_20_khz_is_fast():
     ts = np.arange(40000) / 20000.0
     law = Coulomb(0.365, 0.335)
     solve_switch(mech, law, 0.05, 500.0, y0, True, 0.0, 0.01, ts[:200])  # warm caches
-    start = time.perf_counter()
+    # CPU seconds of this process (wall time also counts the other processes of a loaded
+    # machine); 20 times what one core needs
+    start = time.process_time()
     res = solve_switch(mech, law, 0.05, 500.0, y0, True, 0.0, 2.0, ts)
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     assert res.n_stick_slip_transitions > 20
-    assert elapsed < 3.0  # ~0.15 s measured on one core; generous for a loaded CI machine
+    assert elapsed < 3.0
 
 
 def test_invalid_inputs_raise_parameter_error():
