@@ -220,14 +220,15 @@ def test_the_download_is_the_current_model_as_a_model_file(page):
     assert model.friction.mu_static - model.friction.mu_dynamic == pytest.approx(0.015)
 
 
-#: The server's map workers: one per core, at most one per speed line of the 10 x 10 map.
-SERVER_WORKERS = min(os.cpu_count() or 1, 10)
+#: The server's map worker processes: one per core, at most one per speed line of the
+#: 10 x 10 map; none on one core (the map is computed in the server).
+SERVER_WORKERS = min(os.cpu_count() or 1, 10) if (os.cpu_count() or 1) > 1 else 0
 
 
 def test_the_map_runs_in_one_worker_process_per_core(server):
     proc, _ = server
     children = _workers(proc, SERVER_WORKERS)
-    assert len(children) == (SERVER_WORKERS if SERVER_WORKERS > 1 else 0)
+    assert len(children) == SERVER_WORKERS
 
 
 def test_sigterm_ends_the_server_cleanly(server):

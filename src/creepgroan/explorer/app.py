@@ -294,10 +294,10 @@ def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, *, ready=N
     server = make_server(host, port, app.server, threaded=True)
     shown = f"[{host}]" if ":" in host else host
     url = f"http://{shown}:{server.server_port}/"
-    if ready is not None:
-        ready(url)
-    explorer.start_map()
-    try:
+    try:  # an interrupt from here on, even while the map starts, ends the map's workers
+        if ready is not None:
+            ready(url)
+        explorer.start_map()
         server.serve_forever(poll_interval=0.2)
     finally:
         server.server_close()
