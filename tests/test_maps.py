@@ -222,9 +222,13 @@ def test_dask_cluster_equals_local():
     grid = MapGrid.linspace((0.15, 0.6, 6), (1.0, 9.0, 6), "pressure")
     options = MapOptions(tile_lines=2)
     local = creep_groan_map(MODEL, grid, options, workers=1)
+    # A worker in this process, reached over TCP (the tiles and results are serialized as
+    # for a remote one); a worker process computing tiles bitwise as here:
+    # tests/test_reliability_processes.py (the lost scheduler, resumed).
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
-    ) as cluster:
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+        host="127.0.0.1", dashboard_address=None,
+    ) as cluster:  # fmt: skip
         remote = creep_groan_map(MODEL, grid, options, scheduler=cluster.scheduler_address)
     for name in ("region", "max_real_eigenvalue", "amplitude", "frequency", "boundary_12"):
         np.testing.assert_array_equal(local[name].values, remote[name].values)
