@@ -140,6 +140,31 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
     # (that a resumed study is bitwise the uninterrupted one: tests/test_robustness_maps.py)
 
 
+def test_sigterm_while_the_study_is_written_keeps_the_samples_and_says_resume(
+    tmp_path, monkeypatch, capsys
+):
+    """SIGTERM after the last sample map, while the NetCDF file is written: the one line of
+    an interrupted study, every sample map kept, no output; ``--resume`` computes none."""
+    import creepgroan.io.netcdf
+    from creepgroan.errors import Terminated
+
+    def terminated(ds, path):
+        raise Terminated("terminated (SIGTERM)")
+
+    argv = ["robustness", MODEL, *ARGS, "--workers", "1", "--out", "r.nc"]
+    monkeypatch.chdir(tmp_path)
+    with monkeypatch.context() as m:
+        m.setattr(creepgroan.io.netcdf, "write_netcdf", terminated)
+        assert main(argv) == 143
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "SIGTERM" in err[0] and "--resume" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.nc.samples"]
+    done = []
+    monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))
+    assert main([*argv, "--resume"]) == 0
+    assert done == [] and sorted(p.name for p in tmp_path.iterdir()) == ["r.nc"]
+
+
 def _counted(func, done: list):
     def wrapper(*args):
         done.append(args[-1].index)
