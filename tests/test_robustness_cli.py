@@ -79,13 +79,36 @@ def _env() -> dict:
     return env
 
 
+#: ``python -c HOLD ARGV...``: ``creepgroan ARGV...`` whose sample maps after the first never
+#: end (in the pool's worker processes, forked with the change). A sample map here takes a
+#: fraction of a second: without the hold the study could end between the first sample on
+#: disk and the signal; held, SIGTERM always finds one finished and the others running.
+HOLD = """
+import sys, time
+from creepgroan.analysis.robustness import samples
+from creepgroan.cli.main import main
+
+compute_sample = samples.compute_sample
+
+
+def held_sample(model, grid, options, keys, task):
+    while task.index > 0:
+        time.sleep(1.0)
+    return compute_sample(model, grid, options, keys, task)
+
+
+samples.compute_sample = held_sample
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path, monkeypatch):
     err_path = tmp_path / "stderr.txt"
     with open(err_path, "w") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "creepgroan.cli.main", "robustness", MODEL, *ARGS,
-             "--workers", "2", "--out", "r.nc"],
+            [sys.executable, "-c", HOLD, "robustness", MODEL, *ARGS, "--workers", "2",
+             "--out", "r.nc"],
             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err, env=_env(),
         )  # fmt: skip
     ckpt = tmp_path / "r.nc.samples"
@@ -106,6 +129,7 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
     assert not alive
     assert not (tmp_path / "r.nc").exists()
     kept = len(list(ckpt.glob("tile-?????.npz")))
+    assert kept == 1  # the first (the others were held)
     monkeypatch.chdir(tmp_path)
     done = []
     monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))
@@ -114,6 +138,31 @@ def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path
     assert len(done) == ds.attrs["sample_maps"] - kept  # only the missing maps were computed
     assert not ckpt.exists()
     # (that a resumed study is bitwise the uninterrupted one: tests/test_robustness_maps.py)
+
+
+def test_sigterm_while_the_study_is_written_keeps_the_samples_and_says_resume(
+    tmp_path, monkeypatch, capsys
+):
+    """SIGTERM after the last sample map, while the NetCDF file is written: the one line of
+    an interrupted study, every sample map kept, no output; ``--resume`` computes none."""
+    import creepgroan.io.netcdf
+    from creepgroan.errors import Terminated
+
+    def terminated(ds, path):
+        raise Terminated("terminated (SIGTERM)")
+
+    argv = ["robustness", MODEL, *ARGS, "--workers", "1", "--out", "r.nc"]
+    monkeypatch.chdir(tmp_path)
+    with monkeypatch.context() as m:
+        m.setattr(creepgroan.io.netcdf, "write_netcdf", terminated)
+        assert main(argv) == 143
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "SIGTERM" in err[0] and "--resume" in err[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.nc.samples"]
+    done = []
+    monkeypatch.setattr(samples, "compute_sample", _counted(samples.compute_sample, done))
+    assert main([*argv, "--resume"]) == 0
+    assert done == [] and sorted(p.name for p in tmp_path.iterdir()) == ["r.nc"]
 
 
 def _counted(func, done: list):
