@@ -53,7 +53,7 @@ NEWTON_MAXITER = 16
 
 @njit(cache=True, error_model="numpy")
 def _lu_solve(lu, piv, b):
-    """Solve in place for the columns of ``b`` (n, m)."""
+    """Solve in place for the columns of ``b`` (n, m), one after the other."""
     n = lu.shape[0]
     m = b.shape[1]
     for k in range(n):
@@ -74,6 +74,39 @@ def _lu_solve(lu, piv, b):
             for j in range(i + 1, n):
                 acc -= lu[i, j] * b[j, c]
             b[i, c] = acc / lu[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _lu_solve_rows(lu, piv, b):
+    """Solve in place for the columns of ``b`` (n, m), all at once.
+
+    Row by row over all columns (contiguous), skipping the zeros of the factors (the
+    stage Jacobians of a mechanical system are sparse): for many columns.
+    """
+    n = lu.shape[0]
+    m = b.shape[1]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            for c in range(m):
+                tmp = b[k, c]
+                b[k, c] = b[p, c]
+                b[p, c] = tmp
+    for i in range(1, n):
+        for j in range(i):
+            lij = lu[i, j]
+            if lij != 0.0:
+                for c in range(m):
+                    b[i, c] -= lij * b[j, c]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            uij = lu[i, j]
+            if uij != 0.0:
+                for c in range(m):
+                    b[i, c] -= uij * b[j, c]
+        inv = 1.0 / lu[i, i]
+        for c in range(m):
+            b[i, c] *= inv
 
 
 @njit(cache=True, error_model="numpy")
@@ -150,6 +183,8 @@ def flow_kernel(
         nodes_out[0, j] = y[j]
     have_prev = False
     h_old = 1.0
+    # the step size for which ``mat`` holds a factorised iteration matrix (0: none)
+    h_lu = 0.0
     y_prev = y.copy()
     zp = np.zeros((3, n))
     for k in range(m_int):
@@ -194,19 +229,26 @@ def flow_kernel(
         # simplified Newton: the iteration matrix from the Jacobians at the predicted stages
         converged = False
         for attempt in range(8):
-            for i in range(3):
-                for j in range(n):
-                    ytmp[j] = y[j] + z[i, j]
-                jacobian(0.0, ytmp, sf, si, jz[i])
-            for i in range(3):
-                for a in range(n):
-                    for q in range(3):
-                        coef = h * RADAU_A[i, q]
-                        for b in range(n):
-                            mat[i * n + a, q * n + b] = -coef * jz[q, a, b]
-                    mat[i * n + a, i * n + a] += 1.0
-            if not lu_factor(mat, piv):
-                return k + 1
+            # with the sensitivities, the previous interval's matrix where it has the same
+            # step (equal intervals are most of a graded mesh): its Jacobians are those at
+            # the neighbouring converged stages (without, a fresh one converges faster)
+            reused = sensitivities and attempt == 0 and h_lu == h
+            if not reused:
+                for i in range(3):
+                    for j in range(n):
+                        ytmp[j] = y[j] + z[i, j]
+                    jacobian(0.0, ytmp, sf, si, jz[i])
+                for i in range(3):
+                    for a in range(n):
+                        for q in range(3):
+                            coef = h * RADAU_A[i, q]
+                            for b in range(n):
+                                mat[i * n + a, q * n + b] = -coef * jz[q, a, b]
+                        mat[i * n + a, i * n + a] += 1.0
+                h_lu = 0.0
+                if not lu_factor(mat, piv):
+                    return k + 1
+                h_lu = h
             d_old = np.inf
             for _ in range(NEWTON_MAXITER if attempt == 0 else 5):
                 for i in range(3):
@@ -228,9 +270,10 @@ def flow_kernel(
                         dnorm = max(dnorm, abs(d / scale[a]))
                 if not math.isfinite(dnorm):
                     return -1
-                # converged, or stalled at round-off
+                # converged, or stalled at round-off (with a fresh matrix: a reused one
+                # that stalls is refreshed, so the stages are converged as far)
                 if dnorm < 1e-13 or (dnorm < 1e-11 and dnorm > 0.5 * d_old):
-                    converged = True
+                    converged = dnorm < 1e-13 or not reused
                     break
                 if dnorm > 2.0 * d_old:
                     break
@@ -249,6 +292,8 @@ def flow_kernel(
                 rhs(0.0, ytmp, sf_dp, si, fp[i])
                 for a in range(n):
                     fp[i, a] = (fp[i, a] - fz[i, a]) / dp
+            # (the rows of stage i couple to the Jacobians of all three stages: all first)
+            for i in range(3):
                 for a in range(n):
                     for q in range(3):
                         coef = h * RADAU_A[i, q]
@@ -259,10 +304,12 @@ def flow_kernel(
             for q in range(3):
                 for a in range(n):
                     for c in range(ncol):
-                        s = 0.0
-                        for b in range(n):
-                            s += jz[q, a, b] * sens[b, c]
-                        js[q, a, c] = s
+                        js[q, a, c] = 0.0
+                    for b in range(n):
+                        jab = jz[q, a, b]
+                        if jab != 0.0:
+                            for c in range(ncol):
+                                js[q, a, c] += jab * sens[b, c]
             for i in range(3):
                 for a in range(n):
                     for c in range(ncol):
@@ -277,9 +324,11 @@ def flow_kernel(
                         pcol += h * RADAU_A[i, q] * fp[q, a]
                     rhs_s[i * n + a, n] += tcol
                     rhs_s[i * n + a, n + 1] += pcol
+            h_lu = 0.0
             if not lu_factor(mat, piv):
                 return k + 1
-            _lu_solve(mat, piv, rhs_s)
+            h_lu = h
+            _lu_solve_rows(mat, piv, rhs_s)
         # embedded error estimate, filtered through (mu/h I - J(y_n))^-1
         jacobian(0.0, y, sf, si, j0)
         if sensitivities and sens_err:
@@ -311,7 +360,7 @@ def flow_kernel(
                 enorm += q2 * q2
             enorm = math.sqrt(enorm / n)
             if sensitivities and sens_err:
-                _lu_solve(emat, epiv, svec)
+                _lu_solve_rows(emat, epiv, svec)
                 for c in range(n):
                     col = 0.0
                     size = 0.0
