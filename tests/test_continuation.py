@@ -207,7 +207,8 @@ def test_sensitivities_are_the_derivatives_of_the_discrete_flow(one_dof):
         e[j] = 1e-6 * scale[j]
         fd = (flow(sysc, y0 + e, 0.0276, tau, scale, False).end
               - flow(sysc, y0 - e, 0.0276, tau, scale, False).end) / (2 * e[j])  # fmt: skip
-        assert np.allclose(fl.sensitivity[:, j], fd, rtol=1e-5, atol=1e-7 * np.abs(fd).max())
+        # (to 1e-6: the variational step needs the Jacobians of all three converged stages)
+        assert np.allclose(fl.sensitivity[:, j], fd, rtol=1e-6, atol=1e-8 * np.abs(fd).max())
     up = flow(fam.system(p + dp), y0, 0.0276, tau, scale, False).end
     down = flow(fam.system(p - dp), y0, 0.0276, tau, scale, False).end
     fd = (up - down) / (2 * dp)

@@ -66,7 +66,7 @@ class ContinuationSettings:
     start_amplitude: float = 0.05
     step: float = 0.05
     min_step: float = 1e-5
-    max_step: float = 0.15
+    max_step: float = 0.3
     max_points: int = 400
     max_period_ratio: float = 20.0
     grazing_level: float = 0.0
