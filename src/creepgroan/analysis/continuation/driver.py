@@ -180,6 +180,8 @@ class Point:
     tangent: np.ndarray
     arclength: float
     orbit: Orbit
+    #: The periodicity's Jacobian at the orbit (the first correction of the next step).
+    jacobian: np.ndarray | None = None
 
 
 def hopf_parameter(family: Family, lo: float, hi: float, scan: int = 48) -> float | None:
@@ -359,7 +361,7 @@ def continue_orbits(
     eps = 1e-3 * settings.step
     if amplitude(x + eps * t) < amplitude(x - eps * t):
         t = -t
-    points = [Point(x, t, 0.0, make_orbit(p, period, y0, fl.tau, fl, sysc))]
+    points = [Point(x, t, 0.0, make_orbit(p, period, y0, fl.tau, fl, sysc), pjac)]
     ds = settings.step
     s = 0.0
     while len(points) < settings.max_points:
@@ -375,7 +377,7 @@ def continue_orbits(
         t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
         s += ds
         orbit = make_orbit(p, period, y0, fl.tau, fl, sysc)
-        points.append(Point(x, t, s, orbit))
+        points.append(Point(x, t, s, orbit, pjac))
         if progress is not None:
             progress(len(points), settings.max_points)
         if not lo <= p <= hi:
@@ -386,7 +388,8 @@ def continue_orbits(
                 y0, period, p = sh.unpack(x)
                 t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), prev.tangent)
                 s = prev.arclength + float(np.linalg.norm(x - prev.x))
-                points.append(Point(x, t, s, make_orbit(p, period, y0, fl.tau, fl, sysc)))
+                orbit = make_orbit(p, period, y0, fl.tau, fl, sysc)
+                points.append(Point(x, t, s, orbit, pjac))
             break
         if period > settings.max_period_ratio * sh.period_ref:
             break
@@ -425,7 +428,8 @@ def _refine_fold(sh: Shooter, points: list[Point], ev: dict, settings, rounds: i
         x, pjac, fl, sysc, _ = nxt
         y0, period, p = sh.unpack(x)
         t = null_tangent(np.vstack([pjac, sh.phase_row(x)]), left.tangent)
-        pt = Point(x, t, left.arclength + ds, make_orbit(p, period, y0, fl.tau, fl, sysc))
+        orbit = make_orbit(p, period, y0, fl.tau, fl, sysc)
+        pt = Point(x, t, left.arclength + ds, orbit, pjac)
         found.append(pt)
         if np.sign(t[n + 1]) == sign:
             left = pt
@@ -483,7 +487,7 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
         return np.concatenate([g, extra]), np.vstack([jac, phase, t_prev]), (fl, sysc, jac)
 
     try:
-        sol = _newton(fun, x_pred, max_iter=8)
+        sol = _newton(fun, _chord_start(sh, prev, x_pred, phase, t_prev, ds), max_iter=8)
         if sol is None:
             return None
         x, _, (fl, sysc, pjac), iters = sol
@@ -518,6 +522,30 @@ def _step(sh: Shooter, prev: Point, ds: float, settings: ContinuationSettings, a
     except (SolverError, ParameterError):  # no convergence, or outside the admissible inputs
         return None
     return x, pjac, fl, sysc, iters
+
+
+def _chord_start(sh: Shooter, prev: Point, x_pred, phase, row, ds: float) -> np.ndarray:
+    """The predicted unknowns after one chord correction: the periodicity without its
+    sensitivities (a third of a flow with them) and the previous orbit's Jacobian.
+
+    Kept where it moves the prediction by less than a tenth of the step (else Newton
+    starts from the prediction itself).
+    """
+    if prev.jacobian is None:
+        return x_pred
+    y0, period, p = sh.unpack(x_pred)
+    try:
+        fl = flow(sh.system(p), y0, period, sh.tau, sh.scale, sensitivities=False)
+    except (SolverError, ParameterError):
+        return x_pred
+    g = np.concatenate([(fl.end - y0) / sh.scale, [phase @ (x_pred - prev.x), 0.0]])
+    try:
+        dx = np.linalg.solve(np.vstack([prev.jacobian, phase, row]), -g)
+    except np.linalg.LinAlgError:
+        return x_pred
+    if not (np.all(np.isfinite(dx)) and np.linalg.norm(dx) < 0.1 * ds):
+        return x_pred
+    return x_pred + dx
 
 
 #: Largest ``|mu_trivial - 1|`` accepted: beyond it the mesh is refined with a tighter
