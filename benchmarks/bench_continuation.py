@@ -1,7 +1,8 @@
 """Cost of a branch of periodic orbits, cold and warm, against baselines in the same run.
 
 Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/bench_continuation.py``
-(``--models one-dof,two-dof,real``, ``--repeat N``).
+(``--models one-dof,two-dof,real``, the default, since the target below is meant for the real brake;
+``--repeat N``).
 
 For each model at its thesis operating speed it prints, in the same process:
 
@@ -17,7 +18,7 @@ For each model at its thesis operating speed it prints, in the same process:
    scales) and with the branch's accuracy (integrator ``rtol = 1e-6``, returns to
    ``1e-6``), with the ratios per orbit of the branch.
 
-Target of the issue: a branch at fixed pressure in under 10 s warm.
+Target: a branch at fixed pressure in under 10 s warm.
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ def _flows(fn):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--models", default="one-dof,two-dof")
+    ap.add_argument("--models", default="one-dof,two-dof,real")
     ap.add_argument("--repeat", type=int, default=2)
     args = ap.parse_args()
     for name in args.models.split(","):
