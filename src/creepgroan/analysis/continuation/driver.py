@@ -49,6 +49,10 @@ class ContinuationSettings:
         ``Omega0 / omega_H`` (``omega_H`` the Hopf frequency).
     step, min_step, max_step : float
         Arclength steps in the scaled unknowns.
+    stick_slip_max_step : float
+        Largest step on the stick-slip branches of set-valued laws (switch method), whose
+        fold is located from the orbits that bracket it: longer steps leave the fold's
+        Newton solve too far from it.
     max_points : int
         Most orbits on a branch.
     max_period_ratio : float
@@ -67,6 +71,7 @@ class ContinuationSettings:
     step: float = 0.05
     min_step: float = 1e-5
     max_step: float = 0.3
+    stick_slip_max_step: float = 0.15
     max_points: int = 400
     max_period_ratio: float = 20.0
     grazing_level: float = 0.0
@@ -78,8 +83,10 @@ class ContinuationSettings:
             raise ParameterError("rtol", f"must lie in [1e-13, 1e-3], got {self.rtol}")
         if not 0 < self.start_amplitude < 1:
             raise ParameterError("start_amplitude", "must lie in (0, 1)")
-        if not 0 < self.min_step <= self.step <= self.max_step:
-            raise ParameterError("step", "needs 0 < min_step <= step <= max_step")
+        if not 0 < self.min_step <= self.step <= min(self.max_step, self.stick_slip_max_step):
+            raise ParameterError(
+                "step", "needs 0 < min_step <= step <= max_step and stick_slip_max_step"
+            )
 
 
 @dataclass

@@ -279,7 +279,9 @@ def _continue(sh: SwitchShooter, start: _Point, direction: float, lo: float, hi:
             break  # past the end of the stick-slip branch: the slip phase crossed v = 0
         if points[-1].orbit.period > 50.0 * points[0].orbit.period:
             break
-        ds = min(settings.max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5)))
+        ds = min(
+            settings.stick_slip_max_step, ds * (1.5 if iters <= 3 else (1.0 if iters <= 5 else 0.5))
+        )
     return points
 
 
