@@ -83,3 +83,7 @@ def _refresh_kernel_cache() -> None:
 
 
 _refresh_kernel_cache()
+
+from creepgroan.solvers import _codegen  # noqa: E402 - after the cache directory is set
+
+_codegen.install()  # the kernels' loops stay scalar (see the module)

@@ -240,12 +240,6 @@ def _warm_radau() -> None:
     seg = integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6)
     integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6, stop_at_zero_velocity=True)
     system.outputs(times[: seg.n_samples], seg.samples[: seg.n_samples])
-    # The single-point faces belong to the ``stability`` group (compiled here too, with its
-    # own notice line): a cold simulate measured clearly faster with them called here than
-    # left to the later calls (the reason is not understood yet).
-    system.rhs(0.0, y0)
-    system.jacobian(0.0, y0)
-    system.sliding_velocity(0.0, y0)
 
 
 def _warm_stability() -> None:
@@ -316,9 +310,11 @@ def _warm_orbits() -> None:
 
 def _radau_signatures(part: str):
     """``(dispatcher, signature)`` of the Radau kernel's callees, in halves of similar
-    compile time: ``"helper"`` (the Newton iterations, the factorisations, the Jacobian),
-    ``"main"`` (the start of the integration, what follows a step), and ``"outputs"`` (the
-    simulation outputs, which the kernel does not call)."""
+    compile time: ``"main"`` (the right-hand side and the Jacobian with the small functions
+    they share, then the start of the integration and what follows a step), ``"helper"``
+    (the factorisations and the Newton iterations: the helper starts a little later, and by
+    the time it reaches the Newton iterations it finds the right-hand side's functions in
+    the cache), and ``"outputs"`` (the simulation outputs, which the kernel does not call)."""
     from numba import types as nt
 
     from creepgroan.solvers import _stepping, _system, radau
@@ -328,16 +324,14 @@ def _radau_signatures(part: str):
     c1, c2 = nt.complex128[::1], nt.complex128[:, ::1]
     if part == "helper":
         newton = (a1, ia, f, a1, f, a2, a2, a2, a1, a1, f, a2, ia, c2, ia, a1, c1, a2, f, i)
-        return [
-            (radau._factor, (a2, f, a2, ia, c2, ia)),
-            (radau._newton, newton),
-            (_system.jacobian, (f, a1, a1, ia, a2)),
-        ]
+        return [(radau._factor, (a2, f, a2, ia, c2, ia)), (radau._newton, newton)]
     if part == "outputs":
         return [(_system.outputs, (a1, a2, a1, ia, a1, a1, a1, a1, a2))]
     kind = nt.literal(_stepping.DENSE_COLLOCATION)
     after = (kind, f, f, a1, a1, a1, a2, a1, ia, i, f, f, a1, a1, i, a2, a1, i, f, f, i, i)
     return [
+        (_system.rhs, (f, a1, a1, ia, a1)),
+        (_system.jacobian, (f, a1, a1, ia, a2)),
         (_stepping.start_integration, (a1, ia, f, f, a1, a1, a1, a1, i, a2, f, f, f, a1)),
         (_stepping.after_step, after),
     ]
