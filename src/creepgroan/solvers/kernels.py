@@ -396,11 +396,50 @@ WARM: dict[str, Callable[[], None]] = {
 
 
 def _compile_in_process(groups: tuple[str, ...]) -> tuple[dict[str, float], dict[str, float]]:
+    if groups == (_RADAU_HELPER,):
+        c0 = time.process_time()
+        _precompile("helper")
+        return {}, {_RADAU_HELPER: time.process_time() - c0}
     return _compile(groups, stream=io.StringIO())
 
 
+#: Task of :func:`warm_all`: the half of the ``radau`` kernel's callees that a first
+#: ``simulate`` gives its helper process (:func:`_radau_signatures`), for another process.
+_RADAU_HELPER = "radau/helper"
+#: The order :func:`warm_all` hands its tasks out in. The groups share the small compiled
+#: functions (right-hand side, Jacobian, LU, the step bookkeeping), which each process finds
+#: in the disk cache once another has compiled them: ``radau`` (which compiles most of them)
+#: first, its helper's half beside it, then the groups that need little of ``radau``'s work;
+#: ``cycles`` waits for ``radau`` (it calls the Radau kernel).
+_WARM_ORDER = ("radau", _RADAU_HELPER, "switch", "rodas", "cycles", "orbits", "stability")
+
+
+def _warm_tasks(cold: list[str], jobs: int) -> list[tuple[str, ...]]:
+    """The tasks of :func:`warm_all` in the order they are handed out: one group each (with
+    the groups it needs that no other task compiles), and the ``radau`` helper's half where
+    ``radau`` is cold and there are two processes or more."""
+    tasks: list[tuple[str, ...]] = []
+    done: set[str] = set()
+    for name in _WARM_ORDER:
+        if name == _RADAU_HELPER:
+            if "radau" in cold and jobs >= 2:
+                tasks.append((name,))
+            continue
+        if name not in cold or name in done:
+            continue
+        # ``radau`` is its own task (the others wait for it); ``stability`` goes with the
+        # first group that needs it.
+        chain = tuple(g for g in _closure([name]) if g in cold and g not in done and g != "radau")
+        if name == "radau":
+            chain = ("radau",)
+        if chain:
+            tasks.append(chain)
+            done.update(chain)
+    return tasks
+
+
 def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
-    """Compile every cold group, one process per group (``jobs`` at a time; all cores).
+    """Compile every cold group, ``jobs`` processes at a time (default: all cores).
 
     Returns the seconds each compiled group took (empty when all were cached).
     """
@@ -408,11 +447,10 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
     cold = [g for g in GROUPS if not is_cached(g)]
     if not cold:
         return {}
-    # A group that needs another compiles in the same process, after it.
-    chains = [tuple(_closure([g])) for g in cold if not any(g in NEEDS.get(c, ()) for c in cold)]
-    chains.sort(key=estimate_seconds, reverse=True)
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(chains)))
-    longest = max(estimate_seconds(c) for c in chains)
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    tasks = _warm_tasks(cold, jobs)
+    jobs = min(jobs, len(tasks))
+    longest = max(estimate_seconds(_closure([g])) for g in cold)
     total = estimate_seconds(cold)
     print(
         f"compiling solver kernels (first run only, about {max(longest, total / jobs):.0f} s)...",
@@ -421,21 +459,36 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
     )
     measured: dict[str, float] = {}
     if jobs == 1:
-        for chain in chains:
-            measured.update(ensure_compiled(chain, stream=stream))
+        for task in tasks:
+            measured.update(ensure_compiled(task, stream=stream))
         return measured
     cpu: dict[str, float] = {}
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        futures = {pool.submit(_compile_in_process, chain): chain for chain in chains}
-        for fut in as_completed(futures):
+        waiting = list(tasks)
+        running: dict = {}
+        finished: set[str] = set()
+
+        def ready(task: tuple[str, ...]) -> bool:
+            # A task starts once the cold groups it needs (``radau`` for ``cycles``) are done.
+            needs = {n for g in task for n in NEEDS.get(g, ())} - set(task)
+            return all(n in finished or n not in cold for n in needs)
+
+        while waiting or running:
+            while waiting and len(running) < jobs:
+                task = next((t for t in waiting if ready(t)), None if running else waiting[0])
+                if task is None:
+                    break
+                waiting.remove(task)
+                running[pool.submit(_compile_in_process, task)] = task
+            fut = next(as_completed(running))
+            finished.update(running.pop(fut))
             done, done_cpu = fut.result()
             for g, seconds in done.items():
                 print(f"  {g}: {seconds:.0f} s", file=stream, flush=True)
-            # A group two chains need is compiled by one; the other loads it (~0 s).
-            for g, seconds in done.items():
                 measured[g] = max(seconds, measured.get(g, 0.0))
             for g, seconds in done_cpu.items():
-                cpu[g] = max(seconds, cpu.get(g, 0.0))
+                if g in GROUPS:
+                    cpu[g] = max(seconds, cpu.get(g, 0.0))
     _record_seconds(measured, cpu)
     return measured
