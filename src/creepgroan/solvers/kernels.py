@@ -312,9 +312,10 @@ def _radau_signatures(part: str):
     """``(dispatcher, signature)`` of the Radau kernel's callees, in halves of similar
     compile time: ``"main"`` (the right-hand side and the Jacobian with the small functions
     they share, then the start of the integration and what follows a step), ``"helper"``
-    (the factorisations and the Newton iterations: the helper starts a little later, and by
-    the time it reaches the Newton iterations it finds the right-hand side's functions in
-    the cache), and ``"outputs"`` (the simulation outputs, which the kernel does not call)."""
+    (the factorisations, the event location and sampling on the dense output, the Newton
+    iterations: the helper starts a little later, and after the factorisations it finds
+    the right-hand side's functions in the cache), and ``"outputs"`` (the simulation
+    outputs, which the kernel does not call)."""
     from numba import types as nt
 
     from creepgroan.solvers import _stepping, _system, radau
@@ -322,12 +323,18 @@ def _radau_signatures(part: str):
     f, i = nt.float64, nt.int64
     a1, a2, ia = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
     c1, c2 = nt.complex128[::1], nt.complex128[:, ::1]
+    kind = nt.literal(_stepping.DENSE_COLLOCATION)
     if part == "helper":
         newton = (a1, ia, f, a1, f, a2, a2, a2, a1, a1, f, a2, ia, c2, ia, a1, c1, a2, f, i)
-        return [(radau._factor, (a2, f, a2, ia, c2, ia)), (radau._newton, newton)]
+        return [
+            (radau._factor, (a2, f, a2, ia, c2, ia)),
+            # what follows a step needs these two (the main process finds them cached)
+            (_stepping.locate_event, (kind, f, f, f, f, f, a1, a1, a2, a1, ia, f, a1, a1)),
+            (_stepping.sample_dense, (kind, f, f, f, a1, a1, a2, a1, i, a2)),
+            (radau._newton, newton),
+        ]
     if part == "outputs":
         return [(_system.outputs, (a1, a2, a1, ia, a1, a1, a1, a1, a2))]
-    kind = nt.literal(_stepping.DENSE_COLLOCATION)
     after = (kind, f, f, a1, a1, a1, a2, a1, ia, i, f, f, a1, a1, i, a2, a1, i, f, f, i, i)
     return [
         (_system.rhs, (f, a1, a1, ia, a1)),
