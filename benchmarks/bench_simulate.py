@@ -24,6 +24,8 @@ Prints, from one run:
 4. the largest difference of the two torsion-angle trajectories on that grid,
    relative to its peak-to-peak.
 
+``--cold-only`` prints part (1) alone.
+
 Each section adds the same lines for the compiled Rosenbrock kernels
 (:class:`~creepgroan.solvers.smooth.Rodas4`, :class:`~creepgroan.solvers.smooth.Rodas5P`)
 beside the default Radau IIA, from the same run; and (5) compares all three
@@ -170,6 +172,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3, help="best of this many runs, each side")
     ap.add_argument("--no-cold", action="store_true", help="skip the first-run measurements")
+    ap.add_argument("--cold-only", action="store_true", help="only the first-run measurements")
     args = ap.parse_args()
     print("creepgroan benchmark: compiled Radau IIA vs scipy solve_ivp(Radau)")
     print("(and, in the same run, the compiled Rosenbrock kernels Rodas4 and Rodas5P)")
@@ -208,6 +211,8 @@ def main() -> None:
             + ", ".join(f"{k} {v:.1f} s" for k, v in _CPU.items())
         )
         print(f"    warmup CPU seconds per group (its processes' own): {groups_cpu}\n")
+    if args.cold_only:
+        return
 
     # (2) the 2 s simulation
     model = BrakeModel(

@@ -15,7 +15,8 @@ same argument types as every later call) and records the seconds it took, so
 that the next estimate is this machine's. The ``radau`` group, the one a first
 ``simulate`` waits for, compiles on two cores where there are two: a helper
 process compiles half of the kernel's callees into the disk cache meanwhile. ``creepgroan warmup``
-(:func:`warm_all`) compiles every group, one process per group.
+(:func:`warm_all`) compiles every group on all cores, handing the groups out in an order
+that lets each process find the small functions they share in the cache.
 
 Groups:
 
@@ -71,7 +72,7 @@ NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch":
 #: wall seconds for ``radau``, compiled by two processes), the estimate until this machine
 #: has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 15.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
+    "radau": 13.0, "stability": 1.0, "rodas": 11.0, "cycles": 3.0, "switch": 5.0, "orbits": 6.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
