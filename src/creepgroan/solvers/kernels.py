@@ -417,9 +417,10 @@ _RADAU_HELPER = "radau/helper"
 #: The order :func:`warm_all` hands its tasks out in. The groups share the small compiled
 #: functions (right-hand side, Jacobian, LU, the step bookkeeping), which each process finds
 #: in the disk cache once another has compiled them: ``radau`` (which compiles most of them)
-#: first, its helper's half beside it, then the groups that need little of ``radau``'s work;
-#: ``cycles`` waits for ``radau`` (it calls the Radau kernel).
-_WARM_ORDER = ("radau", _RADAU_HELPER, "switch", "rodas", "cycles", "orbits", "stability")
+#: first, its helper's half beside it, then ``switch``, which shares least with it, and the
+#: rest longest first, so that the processes finish close together; ``cycles`` (short) waits
+#: for ``radau`` (it calls the Radau kernel).
+_WARM_ORDER = ("radau", _RADAU_HELPER, "switch", "orbits", "rodas", "cycles", "stability")
 
 
 def _warm_tasks(cold: list[str], jobs: int) -> list[tuple[str, ...]]:
