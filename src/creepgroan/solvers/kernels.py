@@ -15,7 +15,8 @@ same argument types as every later call) and records the seconds it took, so
 that the next estimate is this machine's. The ``radau`` group, the one a first
 ``simulate`` waits for, compiles on two cores where there are two: a helper
 process compiles half of the kernel's callees into the disk cache meanwhile. ``creepgroan warmup``
-(:func:`warm_all`) compiles every group, one process per group.
+(:func:`warm_all`) compiles every group on all cores, handing the groups out in an order
+that lets each process find the small functions they share in the cache.
 
 Groups:
 
@@ -71,7 +72,7 @@ NEEDS: dict[str, tuple[str, ...]] = {"cycles": ("radau", "stability"), "switch":
 #: wall seconds for ``radau``, compiled by two processes), the estimate until this machine
 #: has measured its own.
 DEFAULT_SECONDS: dict[str, float] = {
-    "radau": 15.0, "stability": 1.0, "rodas": 16.0, "cycles": 5.0, "switch": 7.0, "orbits": 7.0,
+    "radau": 13.0, "stability": 1.0, "rodas": 11.0, "cycles": 3.0, "switch": 5.0, "orbits": 6.0,
 }  # fmt: skip
 _TIMES_FILE = "creepgroan-compile-seconds.json"
 
@@ -240,12 +241,6 @@ def _warm_radau() -> None:
     seg = integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6)
     integrate(system, y0, 0.0, 2e-3, times, rtol=1e-6, stop_at_zero_velocity=True)
     system.outputs(times[: seg.n_samples], seg.samples[: seg.n_samples])
-    # The single-point faces belong to the ``stability`` group (compiled here too, with its
-    # own notice line): a cold simulate measured clearly faster with them called here than
-    # left to the later calls (the reason is not understood yet).
-    system.rhs(0.0, y0)
-    system.jacobian(0.0, y0)
-    system.sliding_velocity(0.0, y0)
 
 
 def _warm_stability() -> None:
@@ -316,9 +311,12 @@ def _warm_orbits() -> None:
 
 def _radau_signatures(part: str):
     """``(dispatcher, signature)`` of the Radau kernel's callees, in halves of similar
-    compile time: ``"helper"`` (the Newton iterations, the factorisations, the Jacobian),
-    ``"main"`` (the start of the integration, what follows a step), and ``"outputs"`` (the
-    simulation outputs, which the kernel does not call)."""
+    compile time: ``"main"`` (the right-hand side and the Jacobian with the small functions
+    they share, then the start of the integration and what follows a step), ``"helper"``
+    (the factorisations, the event location and sampling on the dense output, the Newton
+    iterations: the helper starts a little later, and after the factorisations it finds
+    the right-hand side's functions in the cache), and ``"outputs"`` (the simulation
+    outputs, which the kernel does not call)."""
     from numba import types as nt
 
     from creepgroan.solvers import _stepping, _system, radau
@@ -326,18 +324,22 @@ def _radau_signatures(part: str):
     f, i = nt.float64, nt.int64
     a1, a2, ia = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
     c1, c2 = nt.complex128[::1], nt.complex128[:, ::1]
+    kind = nt.literal(_stepping.DENSE_COLLOCATION)
     if part == "helper":
         newton = (a1, ia, f, a1, f, a2, a2, a2, a1, a1, f, a2, ia, c2, ia, a1, c1, a2, f, i)
         return [
             (radau._factor, (a2, f, a2, ia, c2, ia)),
+            # what follows a step needs these two (the main process finds them cached)
+            (_stepping.locate_event, (kind, f, f, f, f, f, a1, a1, a2, a1, ia, f, a1, a1)),
+            (_stepping.sample_dense, (kind, f, f, f, a1, a1, a2, a1, i, a2)),
             (radau._newton, newton),
-            (_system.jacobian, (f, a1, a1, ia, a2)),
         ]
     if part == "outputs":
         return [(_system.outputs, (a1, a2, a1, ia, a1, a1, a1, a1, a2))]
-    kind = nt.literal(_stepping.DENSE_COLLOCATION)
     after = (kind, f, f, a1, a1, a1, a2, a1, ia, i, f, f, a1, a1, i, a2, a1, i, f, f, i, i)
     return [
+        (_system.rhs, (f, a1, a1, ia, a1)),
+        (_system.jacobian, (f, a1, a1, ia, a2)),
         (_stepping.start_integration, (a1, ia, f, f, a1, a1, a1, a1, i, a2, f, f, f, a1)),
         (_stepping.after_step, after),
     ]
@@ -402,11 +404,51 @@ WARM: dict[str, Callable[[], None]] = {
 
 
 def _compile_in_process(groups: tuple[str, ...]) -> tuple[dict[str, float], dict[str, float]]:
+    if groups == (_RADAU_HELPER,):
+        c0 = time.process_time()
+        _precompile("helper")
+        return {}, {_RADAU_HELPER: time.process_time() - c0}
     return _compile(groups, stream=io.StringIO())
 
 
+#: Task of :func:`warm_all`: the half of the ``radau`` kernel's callees that a first
+#: ``simulate`` gives its helper process (:func:`_radau_signatures`), for another process.
+_RADAU_HELPER = "radau/helper"
+#: The order :func:`warm_all` hands its tasks out in. The groups share the small compiled
+#: functions (right-hand side, Jacobian, LU, the step bookkeeping), which each process finds
+#: in the disk cache once another has compiled them: ``radau`` (which compiles most of them)
+#: first, its helper's half beside it, then ``switch``, which shares least with it, and the
+#: rest longest first, so that the processes finish close together; ``cycles`` (short) waits
+#: for ``radau`` (it calls the Radau kernel).
+_WARM_ORDER = ("radau", _RADAU_HELPER, "switch", "orbits", "rodas", "cycles", "stability")
+
+
+def _warm_tasks(cold: list[str], jobs: int) -> list[tuple[str, ...]]:
+    """The tasks of :func:`warm_all` in the order they are handed out: one group each (with
+    the groups it needs that no other task compiles), and the ``radau`` helper's half where
+    ``radau`` is cold and there are two processes or more."""
+    tasks: list[tuple[str, ...]] = []
+    done: set[str] = set()
+    for name in _WARM_ORDER:
+        if name == _RADAU_HELPER:
+            if "radau" in cold and jobs >= 2:
+                tasks.append((name,))
+            continue
+        if name not in cold or name in done:
+            continue
+        # ``radau`` is its own task (the others wait for it); ``stability`` goes with the
+        # first group that needs it.
+        chain = tuple(g for g in _closure([name]) if g in cold and g not in done and g != "radau")
+        if name == "radau":
+            chain = ("radau",)
+        if chain:
+            tasks.append(chain)
+            done.update(chain)
+    return tasks
+
+
 def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
-    """Compile every cold group, one process per group (``jobs`` at a time; all cores).
+    """Compile every cold group, ``jobs`` processes at a time (default: all cores).
 
     Returns the seconds each compiled group took (empty when all were cached).
     """
@@ -414,11 +456,10 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
     cold = [g for g in GROUPS if not is_cached(g)]
     if not cold:
         return {}
-    # A group that needs another compiles in the same process, after it.
-    chains = [tuple(_closure([g])) for g in cold if not any(g in NEEDS.get(c, ()) for c in cold)]
-    chains.sort(key=estimate_seconds, reverse=True)
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(chains)))
-    longest = max(estimate_seconds(c) for c in chains)
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    tasks = _warm_tasks(cold, jobs)
+    jobs = min(jobs, len(tasks))
+    longest = max(estimate_seconds(_closure([g])) for g in cold)
     total = estimate_seconds(cold)
     print(
         f"compiling solver kernels (first run only, about {max(longest, total / jobs):.0f} s)...",
@@ -427,21 +468,36 @@ def warm_all(jobs: int | None = None, stream=None) -> dict[str, float]:
     )
     measured: dict[str, float] = {}
     if jobs == 1:
-        for chain in chains:
-            measured.update(ensure_compiled(chain, stream=stream))
+        for task in tasks:
+            measured.update(ensure_compiled(task, stream=stream))
         return measured
     cpu: dict[str, float] = {}
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        futures = {pool.submit(_compile_in_process, chain): chain for chain in chains}
-        for fut in as_completed(futures):
+        waiting = list(tasks)
+        running: dict = {}
+        finished: set[str] = set()
+
+        def ready(task: tuple[str, ...]) -> bool:
+            # A task starts once the cold groups it needs (``radau`` for ``cycles``) are done.
+            needs = {n for g in task for n in NEEDS.get(g, ())} - set(task)
+            return all(n in finished or n not in cold for n in needs)
+
+        while waiting or running:
+            while waiting and len(running) < jobs:
+                task = next((t for t in waiting if ready(t)), None if running else waiting[0])
+                if task is None:
+                    break
+                waiting.remove(task)
+                running[pool.submit(_compile_in_process, task)] = task
+            fut = next(as_completed(running))
+            finished.update(running.pop(fut))
             done, done_cpu = fut.result()
             for g, seconds in done.items():
                 print(f"  {g}: {seconds:.0f} s", file=stream, flush=True)
-            # A group two chains need is compiled by one; the other loads it (~0 s).
-            for g, seconds in done.items():
                 measured[g] = max(seconds, measured.get(g, 0.0))
             for g, seconds in done_cpu.items():
-                cpu[g] = max(seconds, cpu.get(g, 0.0))
+                if g in GROUPS:
+                    cpu[g] = max(seconds, cpu.get(g, 0.0))
     _record_seconds(measured, cpu)
     return measured
