@@ -21,6 +21,8 @@ from __future__ import annotations
 import contextlib
 import os
 
+from numba.core import codegen, config
+
 __all__ = ["install"]
 
 #: Itanium-mangled package prefix of every function Numba compiles from ``creepgroan``.
@@ -44,10 +46,6 @@ def _scalar_loops(config):
 def install() -> None:
     """Optimise creepgroan's kernels without loop vectorisation (idempotent)."""
     if "NUMBA_LOOP_VECTORIZE" in os.environ:
-        return
-    try:
-        from numba.core import codegen, config
-    except ImportError:  # pragma: no cover - numba internals moved: compile as usual
         return
     library = getattr(codegen, "CPUCodeLibrary", None)
     functions = getattr(library, "_optimize_functions", None)
