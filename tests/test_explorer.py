@@ -41,27 +41,46 @@ def _start(*extra: str, preexec_fn=None) -> tuple[subprocess.Popen, str]:
     return proc, line.split(" at ")[1].split()[0]
 
 
-def _workers(proc: subprocess.Popen, count: int = 1, timeout: float = 120.0) -> list:
-    """The server's child processes (its map workers) once there are ``count`` of them."""
+def _pool_workers(pid: int, family: list) -> list:
+    """The map's worker processes among ``family``: not the pool's helpers (the fork server
+    the workers are forked from, multiprocessing's resource tracker), children of ``pid``."""
+
+    def helper(p: psutil.Process) -> bool:
+        try:
+            line = " ".join(p.cmdline())
+            return p.ppid() == pid and ("forkserver" in line or "resource_tracker" in line)
+        except psutil.NoSuchProcess:
+            return False
+
+    return [p for p in family if not helper(p)]
+
+
+def _workers(proc: subprocess.Popen, count: int = 1, timeout: float = 120.0) -> tuple:
+    """The server's child processes, and its map workers among them, once there are
+    ``count`` workers."""
     end = time.monotonic() + timeout
     while True:
-        children = psutil.Process(proc.pid).children(recursive=True)
-        if len(children) >= count or time.monotonic() > end or proc.poll() is not None:
-            return children
+        family = psutil.Process(proc.pid).children(recursive=True)
+        workers = _pool_workers(proc.pid, family)
+        if len(workers) >= count or time.monotonic() > end or proc.poll() is not None:
+            return family, workers
         time.sleep(0.1)
 
 
 def _stop(proc: subprocess.Popen, sig: int, workers: int) -> tuple[int, str, list]:
     # All of the pool's workers: they are started one after the other, and a signal sent
     # once the first is seen would leave the later ones unchecked.
-    children = _workers(proc, workers)
-    assert len(children) == workers, "the map's worker processes never started"
+    children, pool = _workers(proc, workers)
+    assert len(pool) == workers, "the map's worker processes never started"
     proc.send_signal(sig)
     try:
         _, err = proc.communicate(timeout=60)
     except subprocess.TimeoutExpired:
         proc.kill()
         raise
+    # The pool's helpers (fork server, resource tracker) end once they see the server gone:
+    # on a busy machine that may be a moment after its exit.
+    psutil.wait_procs(children, timeout=30)
     return proc.returncode, err, [c for c in children if _alive(c)]
 
 
@@ -227,8 +246,8 @@ SERVER_WORKERS = min(os.cpu_count() or 1, 10) if (os.cpu_count() or 1) > 1 else 
 
 def test_the_map_runs_in_one_worker_process_per_core(server):
     proc, _ = server
-    children = _workers(proc, SERVER_WORKERS)
-    assert len(children) == SERVER_WORKERS
+    _, workers = _workers(proc, SERVER_WORKERS)
+    assert len(workers) == SERVER_WORKERS
 
 
 def test_sigterm_ends_the_server_cleanly(server):

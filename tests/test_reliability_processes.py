@@ -57,9 +57,10 @@ def _env() -> dict:
     return env
 
 
-#: ``python -c HOLD RELEASE ARGV...``: ``creepgroan ARGV...`` whose tiles after the first
-#: wait until the file RELEASE exists (in the worker processes of the pool, forked with the
-#: change, or of a Dask cluster, which gets the function by value).
+#: ``python hold.py RELEASE ARGV...`` (HOLD in a file): ``creepgroan ARGV...`` whose tiles
+#: after the first wait until the file RELEASE exists (in the worker processes of the pool,
+#: which import the script as their main module and so make the same change, or of a Dask
+#: cluster, which gets the function by value).
 HOLD = """
 import os, sys, time
 import creepgroan.analysis.maps as maps
@@ -76,7 +77,8 @@ def held_tile(model, grid, options, tile):
 
 
 maps.unheld_compute_tile, maps.compute_tile = maps.compute_tile, held_tile
-sys.exit(main(sys.argv[2:]))
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[2:]))
 """
 
 
@@ -86,12 +88,13 @@ def _release(tmp_path: Path) -> None:
 
 
 def _start_map(tmp_path: Path, *extra: str) -> subprocess.Popen:
+    script = tmp_path / "hold.py"
+    script.write_text(HOLD)
     with open(tmp_path / "stderr.txt", "w") as err:  # the child keeps its own descriptor
         return subprocess.Popen(
             [
                 sys.executable,
-                "-c",
-                HOLD,
+                str(script),
                 str(tmp_path / "release"),
                 "map",
                 MODEL,
@@ -169,7 +172,11 @@ def test_killed_worker_ends_the_map_in_one_line_and_resumes_bitwise(
     proc = _start_map(tmp_path, "--workers", "2")
     _wait_for_first_tile(tmp_path, proc)
     family = psutil.Process(proc.pid).children(recursive=True)
-    workers = psutil.Process(proc.pid).children()
+    # the pool's workers: not the fork server (their parent) nor multiprocessing's
+    # resource tracker, the other helpers a pool starts
+    workers = [
+        p for p in family if not p.children() and "resource_tracker" not in " ".join(p.cmdline())
+    ]
     assert workers
     workers[0].send_signal(signal.SIGKILL)
     assert proc.wait(PATIENCE) == 2

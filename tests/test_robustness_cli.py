@@ -79,8 +79,9 @@ def _env() -> dict:
     return env
 
 
-#: ``python -c HOLD ARGV...``: ``creepgroan ARGV...`` whose sample maps after the first never
-#: end (in the pool's worker processes, forked with the change). A sample map here takes a
+#: ``python hold.py ARGV...`` (HOLD in a file): ``creepgroan ARGV...`` whose sample maps after
+#: the first never end (in the pool's worker processes, which import the script as their main
+#: module and so make the same change). A sample map here takes a
 #: fraction of a second: without the hold the study could end between the first sample on
 #: disk and the signal; held, SIGTERM always finds one finished and the others running.
 HOLD = """
@@ -98,16 +99,19 @@ def held_sample(model, grid, options, keys, task):
 
 
 samples.compute_sample = held_sample
-sys.exit(main(sys.argv[1:]))
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
 """
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path, monkeypatch):
     err_path = tmp_path / "stderr.txt"
+    script = tmp_path / "hold.py"
+    script.write_text(HOLD)
     with open(err_path, "w") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-c", HOLD, "robustness", MODEL, *ARGS, "--workers", "2",
+            [sys.executable, str(script), "robustness", MODEL, *ARGS, "--workers", "2",
              "--out", "r.nc"],
             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err, env=_env(),
         )  # fmt: skip

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 import shutil
 import signal
 import warnings
@@ -135,12 +136,60 @@ class Checkpoints:
             shutil.rmtree(directory, ignore_errors=True)
 
 
-def worker_init() -> None:
-    """Initializer of a pool's worker processes: Ctrl-C is the parent's, SIGTERM ends."""
+def pool_context(modules: Sequence[str] = ()):
+    """The multiprocessing context of the worker pools: ``forkserver``, else ``spawn``.
+
+    ``fork`` would copy a process that may have other threads (OpenBLAS starts them on
+    import, Dask and the explorer's web server run their own): a lock one of them held
+    stays locked in the child, which can then hang. The fork server is a fresh
+    interpreter that imports the main module and ``modules`` (those of the task
+    function: numpy, numba and the solvers' faces with them) once, and forks each worker
+    from itself, ready to run. Where there is none (Windows), the workers are spawned.
+    """
+    import multiprocessing as mp
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        # Python's default preload (the main module) is kept; the list only matters when
+        # the fork server starts (once per process).
+        ctx.set_forkserver_preload(list(dict.fromkeys(["__main__", *modules])))
+        return ctx
+    return mp.get_context("spawn")
+
+
+def worker_state() -> tuple:
+    """What a worker takes over from this process: its warning filters (:func:`worker_init`)."""
+    kept = []
+    for entry in warnings.filters:
+        try:  # a category defined where a worker cannot import it stays behind
+            pickle.dumps(entry)
+        except Exception:
+            continue
+        kept.append(entry)
+    return (tuple(kept),)
+
+
+def worker_init(state: tuple = ()) -> None:
+    """Initializer of a pool's worker processes: Ctrl-C is the parent's, SIGTERM ends.
+
+    ``state`` is :func:`worker_state` of the parent: a worker that is not forked from it
+    starts with Python's default warning filters, and would otherwise print what the
+    parent turns into errors or silences.
+    """
     # The parent decides about Ctrl-C (it ends the workers); a worker that is told to
     # stop (SIGTERM) ends at once, without a traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if state:
+        (filters,) = state
+        warnings.resetwarnings()
+        for action, message, category, module, lineno in reversed(filters):
+            warnings.filterwarnings(action, _pattern(message), category, _pattern(module), lineno)
+
+
+def _pattern(field) -> str:
+    """A warning filter's message or module as text (a compiled pattern, text, or None)."""
+    return "" if field is None else getattr(field, "pattern", field)
 
 
 def stop_pool(pool) -> None:
@@ -167,13 +216,14 @@ def stop_pool(pool) -> None:
 
 
 def _run_pool(func, args, todo, workers, on_result) -> None:
-    import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=worker_init
+        max_workers=min(workers, len(todo)),
+        mp_context=pool_context((func.__module__,)),
+        initializer=worker_init,
+        initargs=(worker_state(),),
     )
     finished = False
     try:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import multiprocessing
 import os
 import threading
 import tomllib
@@ -32,7 +31,7 @@ import xarray as xr
 
 from creepgroan.analysis.map_size import check_map_size
 from creepgroan.analysis.maps import MapGrid, MapOptions, assemble, compute_tile, tiles
-from creepgroan.analysis.tasks import stop_pool, worker_init
+from creepgroan.analysis.tasks import pool_context, stop_pool, worker_init, worker_state
 from creepgroan.errors import CreepgroanError, ParameterError, WorkLost
 from creepgroan.io.presets import resolve_model
 from creepgroan.models import BrakeModel
@@ -264,10 +263,12 @@ class Explorer:
     def _executor(self):
         with self._pool_lock:
             if self._pool is None:
-                methods = multiprocessing.get_all_start_methods()
-                ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+                # not forked: the web server runs threads (analysis.tasks.pool_context)
                 self._pool = ProcessPoolExecutor(
-                    max_workers=self.workers, mp_context=ctx, initializer=worker_init
+                    max_workers=self.workers,
+                    mp_context=pool_context((compute_tile.__module__,)),
+                    initializer=worker_init,
+                    initargs=(worker_state(),),
                 )
             return self._pool
 
@@ -313,7 +314,7 @@ class Explorer:
     def _run(self, gen: int, model: BrakeModel, stop: threading.Event) -> None:
         options = MapOptions(tile_lines=1)
         if self.workers > 1:
-            # compile (or load) the kernels here once: the forked workers inherit them
+            # compile the kernels here once, before the workers load them from the cache
             ensure_compiled(("switch",) if model.friction.set_valued else ("cycles",))
         for stage in ("coarse", "fine"):
             grid = self.grids[stage]
