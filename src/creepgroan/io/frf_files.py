@@ -35,6 +35,7 @@ import numpy as np
 import xarray as xr
 
 from creepgroan.errors import ParameterError
+from creepgroan.io._uff import dataset_types, read_datasets, write_datasets
 from creepgroan.io.frf_dataset import FRF_UNITS, RESPONSES, frf_dataset
 from creepgroan.io.units import unit_registry
 
@@ -171,7 +172,7 @@ def write_uff58(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ResourceWarning)
             try:
-                pyuff.UFF(str(target)).write_sets(dset, mode=mode)
+                write_datasets(pyuff.UFF(str(target)), dset, mode=mode)
             except Exception as exc:  # pyuff raises bare Exceptions
                 raise ParameterError(
                     str(path), f"cannot write the universal file ({exc})"
@@ -221,13 +222,13 @@ def _uff_sets(path: Path) -> list[dict]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             uff = pyuff.UFF(str(path))
-            types = list(uff.get_set_types())
+            types = list(dataset_types(uff))
             idx = [i for i, t in enumerate(types) if int(t) == 58]
             if not idx:
                 raise ParameterError(
                     str(path), f"no dataset 58 (FRF) in this universal file (datasets: {types})"
                 )
-            sets = uff.read_sets(idx)
+            sets = read_datasets(uff, idx)
     except ParameterError:
         raise
     except Exception as exc:  # pyuff raises bare Exceptions

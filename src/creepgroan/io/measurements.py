@@ -59,6 +59,7 @@ import xarray as xr
 
 from creepgroan.errors import ParameterError
 from creepgroan.io._hdf5 import truncation
+from creepgroan.io._uff import dataset_types, read_datasets
 from creepgroan.io.canonical import (
     UNIFORM_TOLERANCE,
     UnscaledDataWarning,
@@ -376,8 +377,8 @@ def _uff_sets(path: str) -> list[dict]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ResourceWarning)
             uff = pyuff.UFF(path)
-            types = list(np.atleast_1d(uff.get_set_types()))
-            sets = uff.read_sets() if types else []
+            types = list(np.atleast_1d(dataset_types(uff)))
+            sets = read_datasets(uff) if types else []
             del uff
             gc.collect()
     except Exception as exc:  # pyuff raises bare Exception

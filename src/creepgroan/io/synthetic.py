@@ -34,6 +34,7 @@ import numpy as np
 import xarray as xr
 
 from creepgroan.errors import ParameterError
+from creepgroan.io._uff import write_datasets
 from creepgroan.io.channels import (
     CANONICAL,
     STRAIN,
@@ -382,7 +383,7 @@ def _write_uff_sets(tmp: Path, sets: list[dict]) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ResourceWarning)
         uff = pyuff.UFF(str(tmp))
-        uff.write_sets(sets, mode="add")
+        write_datasets(uff, sets, mode="add")
         del uff
         gc.collect()
 
