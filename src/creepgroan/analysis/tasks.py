@@ -152,7 +152,8 @@ def pool_context(modules: Sequence[str] = ()):
         ctx = mp.get_context("forkserver")
         # Python's default preload (the main module) is kept; the list only matters when
         # the fork server starts (once per process).
-        ctx.set_forkserver_preload(list(dict.fromkeys(["__main__", *modules])))
+        names = ["__main__", *(m for m in modules if isinstance(m, str))]
+        ctx.set_forkserver_preload(list(dict.fromkeys(names)))
         return ctx
     return mp.get_context("spawn")
 
@@ -221,7 +222,7 @@ def _run_pool(func, args, todo, workers, on_result) -> None:
 
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(todo)),
-        mp_context=pool_context((func.__module__,)),
+        mp_context=pool_context((getattr(func, "__module__", None),)),
         initializer=worker_init,
         initargs=(worker_state(),),
     )
