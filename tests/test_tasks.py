@@ -69,3 +69,34 @@ def test_workers_take_over_the_warning_filters():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TaskWarning)
         assert [r["index"] for r in _run(_warn, [0, 1])] == [0, 1]
+
+
+UNGUARDED = """
+import numpy as np
+import creepgroan
+from creepgroan.analysis.maps import MapGrid, creep_groan_map
+
+grid = MapGrid(tuple(np.linspace(0.1, 0.6, 8)), tuple(np.linspace(1, 12, 8)), "pressure")  # 2 tiles
+creep_groan_map(creepgroan.load_preset("idealized-brake"), grid, workers=2)
+"""
+
+
+def test_a_script_without_main_guard_is_told_what_to_do(tmp_path):
+    """A script that starts a pool at import time (no ``__main__`` guard) stops every worker
+    at its start, since each worker's interpreter imports it again; the error says how to
+    write the script instead of only that a worker was lost."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(UNGUARDED)
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True,
+        timeout=300,
+    )  # fmt: skip
+    assert proc.returncode != 0
+    lost = [ln for ln in proc.stderr.splitlines() if ln.startswith("creepgroan.errors.WorkLost")]
+    assert len(lost) == 1, proc.stderr[-2000:]
+    assert 'if __name__ == "__main__":' in lost[0] and "workers=1" in lost[0]

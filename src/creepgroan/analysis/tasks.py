@@ -15,6 +15,7 @@ import os
 import pickle
 import shutil
 import signal
+import sys
 import warnings
 import zipfile
 from collections.abc import Callable, Sequence
@@ -216,6 +217,13 @@ def stop_pool(pool) -> None:
         manager.join(timeout=10)
 
 
+def _unguarded_script() -> bool:
+    """Whether the main module is a script file, which the workers import again: one that
+    starts a pool at import time (no ``__main__`` guard) stops every worker at its start."""
+    main = sys.modules.get("__main__")
+    return bool(getattr(main, "__file__", None)) and getattr(main, "__spec__", None) is None
+
+
 def _run_pool(func, args, todo, workers, on_result) -> None:
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -227,13 +235,22 @@ def _run_pool(func, args, todo, workers, on_result) -> None:
         initargs=(worker_state(),),
     )
     finished = False
+    done = 0
     try:
         futures = [pool.submit(func, *args, t) for t in todo]
         for fut in as_completed(futures):
             on_result(fut.result())
+            done += 1
         finished = True
     except BrokenProcessPool:
-        raise WorkLost("workers", "a worker process was lost (killed, or out of memory)") from None
+        what = "a worker process was lost (killed, or out of memory)"
+        if not done and _unguarded_script():
+            what += (
+                "; if this runs from a Python script, put the script's work under "
+                '`if __name__ == "__main__":` (workers start from a fresh interpreter '
+                "that imports the script), or pass workers=1"
+            )
+        raise WorkLost("workers", what) from None
     finally:
         if finished:
             pool.shutdown(wait=True)
