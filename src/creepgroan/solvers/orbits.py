@@ -52,17 +52,23 @@ NEWTON_MAXITER = 16
 
 
 @njit(cache=True, error_model="numpy")
+def _apply_pivots(piv, b):
+    """The row interchanges of an LU factorisation (LAPACK order) applied to ``b`` (n, m)."""
+    for k in range(piv.shape[0]):
+        p = piv[k]
+        if p != k:
+            for c in range(b.shape[1]):
+                tmp = b[k, c]
+                b[k, c] = b[p, c]
+                b[p, c] = tmp
+
+
+@njit(cache=True, error_model="numpy")
 def _lu_solve(lu, piv, b):
     """Solve in place for the columns of ``b`` (n, m), one after the other."""
     n = lu.shape[0]
     m = b.shape[1]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            for c in range(m):
-                tmp = b[k, c]
-                b[k, c] = b[p, c]
-                b[p, c] = tmp
+    _apply_pivots(piv, b)
     for c in range(m):
         for i in range(1, n):
             acc = b[i, c]
@@ -85,13 +91,7 @@ def _lu_solve_rows(lu, piv, b):
     """
     n = lu.shape[0]
     m = b.shape[1]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            for c in range(m):
-                tmp = b[k, c]
-                b[k, c] = b[p, c]
-                b[p, c] = tmp
+    _apply_pivots(piv, b)
     for i in range(1, n):
         for j in range(i):
             lij = lu[i, j]
