@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -13,6 +11,7 @@ import numpy as np
 import pytest
 
 import creepgroan as cg
+from _held import start_held
 from creepgroan.analysis.limit_cycle import (
     REGION_I,
     REGION_II,
@@ -122,43 +121,15 @@ def test_map_dataset_schema(tmp_path):
     assert back.stick_slip.dtype == bool
 
 
-#: ``python -c HOLD ARGV...``: ``creepgroan ARGV...`` that never ends the tiles after the
-#: second. A tile takes a tenth of a second: without the hold the map could end between the
-#: second tile on disk and the kill; held, the kill always finds the map half done.
-HOLD = """
-import sys, time
-import creepgroan.analysis.maps as maps
-from creepgroan.cli.main import main
-
-compute_tile = maps.compute_tile
-
-
-def held_tile(model, grid, options, tile):
-    while tile.index >= 2:
-        time.sleep(1.0)
-    return compute_tile(model, grid, options, tile)
-
-
-maps.compute_tile = held_tile
-sys.exit(main(sys.argv[1:]))
-"""
-
-
-def _cli_map(args: list[str]) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-c", HOLD, "map", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-
-
 def test_resume_after_sigkill_gives_the_same_map(tmp_path):
     grid = ["--speed", "0.1:0.8:24", "--pressure", "0.5:10:24", "--workers", "1"]
     ref = tmp_path / "ref.nc"
     assert main(["map", "idealized-brake", *grid, "--out", str(ref)]) == 0
     out = tmp_path / "map.nc"
     tiles = Path(f"{out}.tiles")
-    with _cli_map(["idealized-brake", *grid, "--out", str(out)]) as proc:
+    # the tiles after the second never end: the kill always finds the map half done
+    argv = ["map", "idealized-brake", *grid, "--out", str(out)]
+    with start_held(tmp_path, "creepgroan.analysis.maps:compute_tile", 2, argv) as proc:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             if tiles.is_dir() and len(list(tiles.glob("tile-?????.npz"))) >= 2:

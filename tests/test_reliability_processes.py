@@ -5,7 +5,7 @@ is checkpointed, and checks: one ``error:`` line and no traceback, the documente
 code, no process of the map left alive (psutil), the finished tiles kept, and that
 ``--resume`` then gives a map bitwise identical to one computed without interruption.
 
-The map process is the real command line with one change (:data:`HOLD`): the tiles after
+The map process is the real command line with one change (``_held.start_held``): the tiles after
 the first wait until the test releases them. A tile takes a tenth of a second, so without
 it the last tiles could finish, and the map end, between the first tile on disk and the
 signal; held, the signal always finds one tile finished and the others running, on a
@@ -27,6 +27,7 @@ import psutil
 import pytest
 
 import creepgroan
+from _held import release, start_held
 from creepgroan.analysis.limit_cycle import CycleSettings
 from creepgroan.analysis.maps import MapGrid, MapOptions, creep_groan_map
 from creepgroan.cli.main import main
@@ -57,57 +58,11 @@ def _env() -> dict:
     return env
 
 
-#: ``python hold.py RELEASE ARGV...`` (HOLD in a file): ``creepgroan ARGV...`` whose tiles
-#: after the first wait until the file RELEASE exists (in the worker processes of the pool,
-#: which import the script as their main module and so make the same change, or of a Dask
-#: cluster, which gets the function by value).
-HOLD = """
-import os, sys, time
-import creepgroan.analysis.maps as maps
-from creepgroan.cli.main import main
-
-RELEASE = sys.argv[1]
-
-
-def held_tile(model, grid, options, tile):
-    while tile.index > 0 and not os.path.exists(RELEASE):
-        time.sleep(0.01)
-    compute = getattr(maps, "unheld_compute_tile", maps.compute_tile)  # a Dask worker's is
-    return compute(model, grid, options, tile)
-
-
-maps.unheld_compute_tile, maps.compute_tile = maps.compute_tile, held_tile
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[2:]))
-"""
-
-
-def _release(tmp_path: Path) -> None:
-    """Let the held tiles of the map run (a Dask worker finishes its task and can stop)."""
-    (tmp_path / "release").touch()
-
-
 def _start_map(tmp_path: Path, *extra: str) -> subprocess.Popen:
-    script = tmp_path / "hold.py"
-    script.write_text(HOLD)
     with open(tmp_path / "stderr.txt", "w") as err:  # the child keeps its own descriptor
-        return subprocess.Popen(
-            [
-                sys.executable,
-                str(script),
-                str(tmp_path / "release"),
-                "map",
-                MODEL,
-                *GRID,
-                "--out",
-                "m.nc",
-                *extra,
-            ],
-            cwd=tmp_path,
-            stdout=subprocess.DEVNULL,
-            stderr=err,
-            env=_env(),
-        )
+        argv = ["map", MODEL, *GRID, "--out", "m.nc", *extra]
+        return start_held(tmp_path, "creepgroan.analysis.maps:compute_tile", 1, argv,
+                          env=_env(), stderr=err)  # fmt: skip
 
 
 def _wait_for_first_tile(tmp_path: Path, proc: subprocess.Popen) -> None:
@@ -258,7 +213,7 @@ def test_lost_scheduler_ends_the_map_in_one_line_and_resumes_bitwise(
         assert "lost the scheduler" in line and "--resume" in line
         _all_gone(family)
     finally:
-        _release(tmp_path)
+        release(tmp_path)
         for p in (scheduler, worker):
             if p is not None and p.poll() is None:
                 p.terminate()

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ import psutil
 import pytest
 
 import creepgroan
+from _held import start_held
 from creepgroan.analysis.robustness import samples
 from creepgroan.cli.main import main
 from creepgroan.errors import ParameterError
@@ -79,42 +79,14 @@ def _env() -> dict:
     return env
 
 
-#: ``python hold.py ARGV...`` (HOLD in a file): ``creepgroan ARGV...`` whose sample maps after
-#: the first never end (in the pool's worker processes, which import the script as their main
-#: module and so make the same change). A sample map here takes a
-#: fraction of a second: without the hold the study could end between the first sample on
-#: disk and the signal; held, SIGTERM always finds one finished and the others running.
-HOLD = """
-import sys, time
-from creepgroan.analysis.robustness import samples
-from creepgroan.cli.main import main
-
-compute_sample = samples.compute_sample
-
-
-def held_sample(model, grid, options, keys, task):
-    while task.index > 0:
-        time.sleep(1.0)
-    return compute_sample(model, grid, options, keys, task)
-
-
-samples.compute_sample = held_sample
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
-"""
-
-
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigterm_ends_the_workers_keeps_the_samples_and_resumes_bitwise(tmp_path, monkeypatch):
     err_path = tmp_path / "stderr.txt"
-    script = tmp_path / "hold.py"
-    script.write_text(HOLD)
+    # the sample maps after the first never end: SIGTERM finds one finished, others running
+    argv = ["robustness", MODEL, *ARGS, "--workers", "2", "--out", "r.nc"]
     with open(err_path, "w") as err:
-        proc = subprocess.Popen(
-            [sys.executable, str(script), "robustness", MODEL, *ARGS, "--workers", "2",
-             "--out", "r.nc"],
-            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err, env=_env(),
-        )  # fmt: skip
+        proc = start_held(tmp_path, "creepgroan.analysis.robustness.samples:compute_sample", 1,
+                          argv, env=_env(), stderr=err)  # fmt: skip
     ckpt = tmp_path / "r.nc.samples"
     deadline = time.monotonic() + PATIENCE
     while not (ckpt.is_dir() and any(ckpt.glob("tile-?????.npz"))):
