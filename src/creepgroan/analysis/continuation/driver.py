@@ -170,6 +170,34 @@ def _newton(fun, x0: np.ndarray, max_iter: int = 10, tol: float = 1e-10):
     return None
 
 
+def chord_newton(fun, x0: np.ndarray, row0: np.ndarray, chord, max_iter: int, tol: float,
+                 project=None):  # fmt: skip
+    """Newton's method with one row of the Jacobian held (a chord), for the extended systems
+    of the boundary curves, whose condition row is costly (finite differences of a
+    determinant-like function).
+
+    ``fun(x, row) -> (g, jac, extra)`` places the held ``row`` in ``jac``; the row is
+    ``chord(x)`` anew where a step contracts by less than a factor 4 (slow convergence).
+    ``project`` maps each iterate back onto the unknowns' admissible set. Returns
+    ``(x, extra, row)`` (``extra`` of the last evaluation) or None where ``max_iter``
+    steps do not bring the step below ``tol`` or the iterate leaves the finite numbers.
+    """
+    x, row, last = x0, row0, np.inf
+    for _ in range(max_iter):
+        g, jac, extra = fun(x, row)
+        dx = np.linalg.solve(jac, -g)
+        x = x + dx if project is None else project(x + dx)
+        if not np.all(np.isfinite(x)):
+            return None
+        step = float(np.max(np.abs(dx)))
+        if step < tol:
+            return x, extra, row
+        if step > 0.25 * last:
+            row = chord(x)
+        last = step
+    return None
+
+
 def null_tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
     """Unit null vector of the (m) x (m + 1) Jacobian, oriented like ``previous``."""
     _, _, vt = np.linalg.svd(jac)

@@ -38,7 +38,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from creepgroan.analysis.continuation.driver import ContinuationSettings, null_tangent
+from creepgroan.analysis.continuation.driver import (
+    ContinuationSettings,
+    chord_newton,
+    null_tangent,
+)
 from creepgroan.analysis.continuation.family import Family
 from creepgroan.analysis.continuation.switch_family import branch_end_toward_low_load
 from creepgroan.analysis.continuation.switch_orbit import SwitchSystem
@@ -209,32 +213,23 @@ def correct(plane: SwitchPlane, cond: EndCondition, x_pred, row, target, max_ite
     """Newton (a chord iteration in the end condition's row) on the extended system plus
     ``row . X = target``; returns ``(X, tangent)`` or None."""
     n = plane.n
+
+    def fun(x, grad):
+        g, jac = plane.equations(x)
+        res = np.concatenate([g, [cond.value(x, jac[:, : n + 2]), row @ x - target]])
+        return res, np.vstack([jac, grad, row]), None
+
     try:
         for _ in range(4):  # mesh refinements of a Stribeck slip
-            grad = cond.gradient(x_pred)
-            x = cond.project(x_pred)
-            last = np.inf
-            done = False
-            for _ in range(max_iter):
-                g, jac = plane.equations(x)
-                res = np.concatenate([g, [cond.value(x, jac[:, : n + 2]), row @ x - target]])
-                dx = np.linalg.solve(np.vstack([jac, grad, row]), -res)
-                x = cond.project(x + dx)
-                if not np.all(np.isfinite(x)):
-                    return None
-                step = float(np.max(np.abs(dx)))
-                if step < 1e-11:
-                    done = True
-                    break
-                if step > 0.25 * last:
-                    grad = cond.gradient(x)  # the chord contracts slowly: the row anew
-                last = step
-            if not done:
+            sol = chord_newton(fun, cond.project(x_pred), cond.gradient(x_pred), cond.gradient,
+                               max_iter, 1e-11, cond.project)  # fmt: skip
+            if sol is None:
                 return None
+            x = sol[0]
             if not plane.adapt(x):
                 break
             x_pred = x
-        g, jac = plane.equations(x)
+        _, jac = plane.equations(x)
         grad = cond.gradient(x)
     except (SolverError, ParameterError, np.linalg.LinAlgError):
         return None

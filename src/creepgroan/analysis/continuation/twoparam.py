@@ -47,6 +47,7 @@ import xarray as xr
 from creepgroan.analysis.continuation.driver import (
     MESH_SLACK,
     ContinuationSettings,
+    chord_newton,
     continue_orbits,
     hopf_parameter,
     null_tangent,
@@ -390,32 +391,22 @@ class _FoldSystem:
     def solve(self, x_pred, row, target, x_prev, b, c, max_iter: int = 14):
         """Newton (chord on the fold row) from ``x_pred``; None where it fails."""
         phase = self.phase_row(x_prev)
+
+        def gradient(x):
+            return self.fold_gradient(x, phase, b, c)
+
+        def fun(x, grad_g):
+            g, jac, fl, _ = self.periodicity(x)
+            fval = self.fold_value(self.fold_matrix(jac, phase), b, c)
+            res = np.concatenate([g, [phase @ (x - x_prev), fval, row @ x - target]])
+            return res, np.vstack([jac, phase, grad_g, row]), (jac, fl)
+
         try:
             for _ in range(3):  # mesh refinements
-                grad_g = self.fold_gradient(x_pred, phase, b, c)
-                x = x_pred.copy()
-                done = False
-                last = np.inf
-                for _ in range(max_iter):
-                    g, jac, fl, _ = self.periodicity(x)
-                    a = self.fold_matrix(jac, phase)
-                    fval = self.fold_value(a, b, c)
-                    res = np.concatenate([g, [phase @ (x - x_prev), fval, row @ x - target]])
-                    big = np.vstack([jac, phase, grad_g, row])
-                    dx = np.linalg.solve(big, -res)
-                    x = x + dx
-                    if not np.all(np.isfinite(x)):
-                        return None
-                    step = float(np.max(np.abs(dx)))
-                    if step < 1e-10:
-                        done = True
-                        break
-                    if step > 0.25 * last:
-                        # the chord contracts slowly: the fold row's gradient anew
-                        grad_g = self.fold_gradient(x, phase, b, c)
-                    last = step
-                if not done:
+                sol = chord_newton(fun, x_pred, gradient(x_pred), gradient, max_iter, 1e-10)
+                if sol is None:
                     return None
+                x, (jac, fl), grad_g = sol
                 if not too_coarse(self.sh.tau, fl, MESH_SLACK * self.sh.rtol):
                     break
                 self.sh.tau = adapt_mesh(self.sh.tau, fl, self.sh.rtol)
